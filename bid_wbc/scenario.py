@@ -1,0 +1,165 @@
+"""Scenarios: duration, control period, a piecewise joystick schedule, external forces and the
+initial state.  Loaded from TOML (``examples/scenarios/*.toml``)::
+
+    description = "accelerate to 2 m/s"
+    duration = 12.0                      # [s]
+    dt = 0.001                           # control period [s] (optional)
+
+    [joystick]
+    interpolation = "linear"             # or "step" (hold each keyframe until the next)
+    keyframes = [                        # [t s, vx m/s, vy m/s, yaw rate rad/s]; vx, vy in
+        [0.0, 0.0, 0.0, 0.0],            # the heading frame
+        [3.0, 2.0, 0.0, 0.0],
+    ]
+
+    [[push]]                             # repeatable: constant world force [N] over [start, end)
+    force = [0.0, -50.0, 0.0]
+    start = 4.0
+    end = 8.0
+
+    [initial]                            # optional; default: at rest at the apex height
+    com_pos = [0.0, 0.0, 1.1]
+    com_vel = [0.0, 0.0, 0.0]
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ConfigError
+from .sim.perturbations import ForceWindow
+from .tomlio import check_keys, finite_float, number, read_toml, take_table
+
+INTERPOLATIONS = ("linear", "step")
+
+
+@dataclass(frozen=True)
+class JoystickSchedule:
+    """Joystick commands over time: keyframes (K, 4) rows [t, vx, vy, yaw_rate]."""
+
+    keyframes: np.ndarray = field(default_factory=lambda: np.zeros((1, 4)))
+    interpolation: str = "linear"
+
+    def __post_init__(self) -> None:
+        frames = np.asarray(self.keyframes, dtype=float)
+        if frames.ndim != 2 or frames.shape[1] != 4 or frames.shape[0] < 1:
+            raise ConfigError("joystick.keyframes", self.keyframes,
+                              "a list of [t, vx, vy, yaw_rate] rows")
+        if not np.all(np.isfinite(frames)):
+            bad = frames[~np.isfinite(frames)][0]
+            raise ConfigError("joystick.keyframes", bad, "every command must be finite")
+        if np.any(np.diff(frames[:, 0]) <= 0):
+            raise ConfigError("joystick.keyframes", frames[:, 0].tolist(), "times must increase")
+        if self.interpolation not in INTERPOLATIONS:
+            raise ConfigError("joystick.interpolation", self.interpolation,
+                              f"one of {', '.join(INTERPOLATIONS)}")
+        object.__setattr__(self, "keyframes", frames)
+
+    @classmethod
+    def constant(cls, vx: float, vy: float, yaw_rate: float) -> "JoystickSchedule":
+        """The same command for the whole run."""
+        for name, value in (("speed.vx", vx), ("speed.vy", vy), ("yaw_rate", yaw_rate)):
+            finite_float(value, name)
+        return cls(np.array([[0.0, vx, vy, yaw_rate]]), "step")
+
+    def at(self, t: float) -> tuple[float, float, float]:
+        """Command (vx, vy, yaw_rate) at time ``t`` [s]."""
+        frames = self.keyframes
+        i = int(np.searchsorted(frames[:, 0], t, side="right")) - 1
+        if i < 0:
+            return tuple(frames[0, 1:])
+        if self.interpolation == "step" or i + 1 >= len(frames):
+            return tuple(frames[i, 1:])
+        t0, t1 = frames[i, 0], frames[i + 1, 0]
+        w = (t - t0) / (t1 - t0)
+        return tuple((1.0 - w) * frames[i, 1:] + w * frames[i + 1, 1:])
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """What a run does: ``duration`` [s], ``dt`` [s], joystick, pushes, initial CoM state."""
+
+    duration: float = 12.0
+    dt: float = 0.001
+    joystick: JoystickSchedule = field(default_factory=JoystickSchedule)
+    pushes: tuple[ForceWindow, ...] = ()
+    com_pos: tuple[float, float, float] | None = None
+    com_vel: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    name: str = "scenario"
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        finite_float(self.duration, "duration", minimum=0.0, strict_min=True)
+        finite_float(self.dt, "dt", minimum=0.0, strict_min=True)
+        if self.dt > self.duration:
+            raise ConfigError("dt", self.dt, f"must be <= duration = {self.duration:g} s")
+        if self.dt > 0.02:
+            raise ConfigError("dt", self.dt, "must be <= 0.02 s (the stance lasts 0.15 s)")
+        for name in ("com_pos", "com_vel"):
+            value = getattr(self, name)
+            if value is not None:
+                arr = np.asarray(value, dtype=float)
+                if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+                    raise ConfigError(f"initial.{name}", value, "three finite numbers")
+
+    def with_overrides(self, **changes) -> "Scenario":
+        """A copy with some fields replaced (validated again)."""
+        return replace(self, **changes)
+
+
+def _vector3(value, field_name: str, source: str) -> tuple[float, float, float]:
+    if not isinstance(value, list) or len(value) != 3:
+        raise ConfigError(field_name, value, "three numbers", source)
+    return tuple(finite_float(v, field_name, source) for v in value)  # type: ignore[return-value]
+
+
+def scenario_from_dict(data: dict, source: str, name: str = "scenario") -> Scenario:
+    """Validate a parsed scenario TOML document."""
+    check_keys(data, {"description", "duration", "dt", "joystick", "push", "initial"}, "scenario",
+               source)
+    duration = number(data, "duration", "", source, minimum=0.0, strict_min=True)
+    dt = number(data, "dt", "", source, default=0.001, minimum=0.0, strict_min=True)
+    joy = take_table(data, "joystick", source, required=False)
+    check_keys(joy, {"interpolation", "keyframes"}, "joystick", source)
+    frames = joy.get("keyframes", [[0.0, 0.0, 0.0, 0.0]])
+    if not isinstance(frames, list) or not all(isinstance(r, list) and len(r) == 4 for r in frames):
+        raise ConfigError("joystick.keyframes", frames, "a list of [t, vx, vy, yaw_rate] rows", source)
+    rows = [[finite_float(v, "joystick.keyframes", source) for v in row] for row in frames]
+    try:
+        joystick = JoystickSchedule(np.array(rows), joy.get("interpolation", "linear"))
+    except ConfigError as exc:
+        raise ConfigError(exc.field, exc.value, exc.allowed, source) from None
+    pushes = []
+    push_list = data.get("push", [])
+    if not isinstance(push_list, list):
+        raise ConfigError("push", push_list, "an array of tables [[push]]", source)
+    for i, push in enumerate(push_list):
+        if not isinstance(push, dict):
+            raise ConfigError(f"push[{i}]", push, "a table with force, start, end", source)
+        check_keys(push, {"force", "start", "end"}, f"push[{i}]", source)
+        if "force" not in push:
+            raise ConfigError(f"push[{i}].force", None, "required value is missing", source)
+        force = _vector3(push["force"], f"push[{i}].force", source)
+        start = number(push, "start", f"push[{i}]", source, minimum=0.0)
+        end = number(push, "end", f"push[{i}]", source, minimum=0.0)
+        if end <= start:
+            raise ConfigError(f"push[{i}].end", end, f"must be > start = {start:g} s", source)
+        pushes.append(ForceWindow(force, start, end))
+    initial = take_table(data, "initial", source, required=False)
+    check_keys(initial, {"com_pos", "com_vel"}, "initial", source)
+    com_pos = _vector3(initial["com_pos"], "initial.com_pos", source) if "com_pos" in initial else None
+    com_vel = _vector3(initial["com_vel"], "initial.com_vel", source) if "com_vel" in initial \
+        else (0.0, 0.0, 0.0)
+    description = data.get("description", "")
+    return Scenario(duration=duration, dt=dt, joystick=joystick, pushes=tuple(pushes),
+                    com_pos=com_pos, com_vel=com_vel, name=name, description=str(description))
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load a scenario by shipped name (``default``, ``fig7``...) or by path to a TOML file."""
+    from .resources import resolve
+
+    path = resolve("scenarios", name_or_path)
+    return scenario_from_dict(read_toml(path), str(path), name=path.stem)

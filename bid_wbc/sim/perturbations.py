@@ -1,0 +1,47 @@
+"""External force schedules: constant forces over time windows (pushes are short windows)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConfigError
+
+
+@dataclass(frozen=True)
+class ForceWindow:
+    """A constant world-frame force ``force`` (3,) [N] acting from ``start`` to ``end`` [s]."""
+
+    force: tuple[float, float, float]
+    start: float
+    end: float
+
+    def __post_init__(self) -> None:
+        values = np.asarray(self.force, dtype=float)
+        if values.shape != (3,) or not np.all(np.isfinite(values)):
+            raise ConfigError("push.force", self.force, "three finite numbers [N]")
+        if not (np.isfinite(self.start) and np.isfinite(self.end)) or self.start < 0 \
+                or self.end <= self.start:
+            raise ConfigError("push.window", f"{self.start}:{self.end}",
+                              "finite times with 0 <= start < end [s]")
+
+
+class ForceSchedule:
+    """Sum of :class:`ForceWindow` s; gives the exact mean force over a tick."""
+
+    def __init__(self, windows: list[ForceWindow] | tuple[ForceWindow, ...] = ()):
+        self.windows = tuple(windows)
+        self._forces = np.array([w.force for w in self.windows], dtype=float).reshape(-1, 3)
+        self._starts = np.array([w.start for w in self.windows], dtype=float)
+        self._ends = np.array([w.end for w in self.windows], dtype=float)
+
+    def mean_force(self, t: float, dt: float) -> np.ndarray:
+        """Mean external force (3,) [N] over [t, t + dt]: each window weighted by its overlap."""
+        if not self.windows:
+            return np.zeros(3)
+        overlap = np.clip(np.minimum(self._ends, t + dt) - np.maximum(self._starts, t), 0.0, dt)
+        return (overlap / dt) @ self._forces
+
+    def active(self, t: float) -> bool:
+        """Whether any window is active at time ``t``."""
+        return bool(np.any((self._starts <= t) & (t < self._ends)))

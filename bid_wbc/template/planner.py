@@ -1,0 +1,183 @@
+"""The BID template: phase machine, continuous replanning, desired CoM force and foot targets.
+
+Each control tick the planner reads the measured CoM state and the joystick and returns a
+:class:`TemplateOutput`.  In flight it replans from the current state (Sec. III-F): it predicts
+the touch-down (3)-(7), plans the next stance, predicts that stance's take-off and flight and
+plans the stance after it, so both upcoming foot targets are known at every tick (Sec. III-E).
+At touch-down the stance is planned once from the measured state and then played back as
+feed-forward in t_s (DESIGN pitfall 5); during stance the two stances after it are previewed.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ..config import TemplateParams
+from ..errors import NoPlanError
+from .flight import predict_touchdown, touchdown_height
+from .horizontal import CmpNodes
+from .phase import Phase, PhaseMachine, other_leg
+from .polynomials import position_rows
+from .stance import StancePlan, plan_stance
+from .steering import LEFT, RIGHT, Joystick, sway_sign
+from .swing import swing_position
+
+
+class TemplateOutput(NamedTuple):
+    """What the template commands for the tick [t, t + dt].
+
+    ``f_com_des`` (3,) [N]: desired CoM force (28), the tick mean; ``f_leg_des`` (3,) [N]: the
+    desired leg force from (1); ``foot_targets`` (2, 3) [m]: the two upcoming foot targets, next
+    first, and ``target_legs`` (2,) their legs; ``foot_refs`` (2, 3) [m]: reference position of
+    the left and right foot (stance foot held, swing foot on its spline); ``stance``: the plan of
+    the current stance (or None in flight); ``preview``: the two upcoming stance plans.
+    """
+
+    phase: Phase
+    stance_leg: int
+    t_stance: float
+    t_flight: float
+    f_com_des: np.ndarray
+    f_leg_des: np.ndarray
+    foot_targets: np.ndarray
+    target_legs: tuple[int, int]
+    foot_refs: np.ndarray
+    stance: StancePlan | None
+    preview: tuple[StancePlan, StancePlan]
+
+
+class BidPlanner:
+    """The BID running template (paper Sec. III) for one robot.
+
+    ``params``: design parameters; ``dt``: control period [s]; ``joystick``: the steering state
+    the caller integrates each tick.
+    """
+
+    def __init__(self, params: TemplateParams, dt: float, joystick: Joystick,
+                 foot_start: np.ndarray | None = None, t0: float = 0.0):
+        if not dt > 0:
+            raise ValueError(f"dt = {dt!r}: must be > 0")
+        self.params = params
+        self.dt = dt
+        self.joystick = joystick
+        self.nodes = CmpNodes(params.stance_time, params.cmp_nodes)
+        self.gravity_force = np.array([0.0, 0.0, -params.mass * params.gravity])  # m g (1)
+        leg = LEFT if params.first_stance_leg == "left" else RIGHT
+        self.machine = PhaseMachine(dt=dt, stance_time=params.stance_time, next_leg=leg)
+        self.stance: StancePlan | None = None
+        if foot_start is None:
+            foot_start = self._feet_under(joystick.pos, joystick.yaw)
+        self.lift_pos = np.array(foot_start, dtype=float).reshape(2, 3)
+        self.lift_time = np.array([t0, t0])
+
+    def _feet_under(self, pos_xy: np.ndarray, yaw: float) -> np.ndarray:
+        """Both feet on the floor beside ``pos_xy``, the sway offset to each side."""
+        feet = np.zeros((2, 3))
+        for leg in (LEFT, RIGHT):
+            off = sway_sign(leg) * self.params.sway_offset
+            feet[leg] = [pos_xy[0] - np.sin(yaw) * off, pos_xy[1] + np.cos(yaw) * off,
+                         self.params.z_floor]
+        return feet
+
+    def _target(self, t_now: float):
+        joystick, sway = self.joystick, self.params.sway_offset
+
+        def target(t_td: float, leg: int) -> np.ndarray:
+            return joystick.touchdown_target(t_td - t_now, leg, sway)
+        return target
+
+    def _plan(self, leg: int, t_start: float, pos: np.ndarray, vel: np.ndarray,
+              t_now: float) -> StancePlan:
+        return plan_stance(self.params, self.nodes, leg, t_start, pos, vel, self._target(t_now))
+
+    def _next_after(self, plan: StancePlan, t_now: float) -> StancePlan:
+        pos, vel = plan.next_touchdown_state(self.params.gravity)
+        return self._plan(other_leg(plan.leg), plan.t_next_touchdown, pos, vel, t_now)
+
+    def step(self, t: float, com_pos: np.ndarray, com_vel: np.ndarray) -> TemplateOutput:
+        """Plan the tick starting at time ``t`` [s] from the measured CoM state.
+
+        Raises :class:`NoPlanError` when no plan exists from this state.
+        """
+        p = self.params
+        machine = self.machine
+        z, zdot = float(com_pos[2]), float(com_vel[2])
+        if not z > p.z_floor:
+            raise NoPlanError(f"CoM at z = {z:.4g} m is at or below the floor z = {p.z_floor:g} m",
+                              {"com_pos": np.array(com_pos), "com_vel": np.array(com_vel)})
+        if machine.stance_over():
+            self.lift_pos[self.stance.leg] = self.stance.foot
+            self.lift_time[self.stance.leg] = t
+            machine.start_flight()
+            self.stance = None
+        if machine.phase is Phase.FLIGHT:
+            dz_td = touchdown_height(z, zdot, p.z_floor, p.touchdown_height, p.apex_td_min, p.gravity)
+            if machine.touches_down(z, zdot, p.z_floor + dz_td):
+                machine.start_stance()
+                self.stance = self._plan(machine.next_leg, t, com_pos, com_vel, t)
+
+        if machine.phase is Phase.STANCE:
+            stance = self.stance
+            t_s = machine.t_stance
+            t_end = min(t_s + self.dt, p.stance_time)
+            f_com = p.mass * stance.mean_com_acceleration(t_s, t_end, self.dt)
+            first = self._next_after(stance, t)
+        else:
+            stance = None
+            td = predict_touchdown(com_pos, com_vel, p.z_floor, p.touchdown_height,
+                                   p.apex_td_min, p.gravity)
+            first = self._plan(machine.next_leg, t + td.dt_touchdown, td.pos, td.vel, t)
+            f_com = self.gravity_force.copy()  # no leg force in flight
+        second = self._next_after(first, t)
+
+        foot_refs = np.empty((2, 3))
+        for plan in (first, second):
+            leg = plan.leg
+            if stance is not None and leg == stance.leg:
+                continue
+            foot_refs[leg] = swing_position(self.lift_pos[leg], plan.foot, self.lift_time[leg],
+                                            plan.t_start, t, p.swing_height, p.z_floor)
+        if stance is not None:
+            foot_refs[stance.leg] = stance.foot
+
+        out = TemplateOutput(
+            phase=machine.phase, stance_leg=machine.stance_leg, t_stance=machine.t_stance,
+            t_flight=machine.t_flight, f_com_des=f_com, f_leg_des=f_com - self.gravity_force,
+            foot_targets=np.vstack((first.foot, second.foot)), target_legs=(first.leg, second.leg),
+            foot_refs=foot_refs, stance=stance, preview=(first, second))
+        machine.advance()
+        return out
+
+
+def _ballistic(pos0: np.ndarray, vel0: np.ndarray, duration: float, gravity: float,
+               n: int) -> np.ndarray:
+    s = np.linspace(0.0, max(duration, 0.0), n)[:, None]
+    seg = pos0 + vel0 * s
+    seg[:, 2] -= 0.5 * gravity * s[:, 0] ** 2
+    return seg
+
+
+def planned_path(out: TemplateOutput, t: float, com_pos: np.ndarray, com_vel: np.ndarray,
+                 gravity: float, points_per_segment: int = 8) -> np.ndarray:
+    """The planned CoM path for drawing, (5 * points_per_segment, 3) [m].
+
+    In stance: the rest of the current stance, its flight, the previewed stance, its flight and
+    the second previewed stance.  In flight: the rest of this flight, the previewed stance, its
+    flight, the second previewed stance and the flight after it.
+    """
+    n = points_per_segment
+    first, second = out.preview
+    if out.stance is not None:
+        stance = out.stance
+        rest = position_rows(np.linspace(out.t_stance, stance.stance_time, n)) @ stance.coeffs.T
+        head = [rest, _ballistic(stance.takeoff_pos, stance.takeoff_vel, stance.flight_time, gravity, n)]
+    else:
+        head = [_ballistic(np.asarray(com_pos, float), np.asarray(com_vel, float),
+                           first.t_start - t, gravity, n)]
+    tail = [first.com_path(n),
+            _ballistic(first.takeoff_pos, first.takeoff_vel, first.flight_time, gravity, n),
+            second.com_path(n)]
+    if out.stance is None:
+        tail.append(_ballistic(second.takeoff_pos, second.takeoff_vel, second.flight_time, gravity, n))
+    return np.vstack(head + tail)

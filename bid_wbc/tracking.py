@@ -1,0 +1,82 @@
+"""From the template's desired leg force to the force the robot applies.
+
+Three interchangeable trackers share one method, ``track``:
+
+* :class:`DirectTracker` applies F_leg,des as it is (``--no-projection``; the paper's Fig. 12);
+* :class:`ProjectionTracker` applies the point-foot projection (29), F = u u^T F_leg,des with u
+  the unit vector from the CoM to the stance foot (``--no-qp``);
+* :class:`WbcTracker` solves the whole-body QP of :mod:`bid_wbc.wbc` (the default pipeline).
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+_ZERO3 = np.zeros(3)
+
+
+class TrackResult(NamedTuple):
+    """Leg force applied on the CoM (3,) [N], QP status code and iteration count (0 without QP)."""
+
+    f_leg: np.ndarray
+    qp_status: int = 0
+    qp_iterations: int = 0
+
+
+def project_on_leg(f_leg_des: np.ndarray, com_pos: np.ndarray, foot: np.ndarray) -> np.ndarray:
+    """F_leg,f = u u^T F_leg,des (29), u = (foot - CoM) / |foot - CoM|."""
+    u = foot - com_pos
+    length2 = u @ u
+    if length2 == 0.0:
+        return _ZERO3.copy()
+    return u * ((u @ f_leg_des) / length2)
+
+
+class DirectTracker:
+    """Applies the template's desired leg force unchanged."""
+
+    name = "direct"
+
+    def track(self, com_pos, com_vel, stance_foot, f_leg_des) -> TrackResult:
+        return TrackResult(f_leg_des)
+
+
+class ProjectionTracker:
+    """Applies the point-foot projection (29) of the desired leg force."""
+
+    name = "projection"
+
+    def track(self, com_pos, com_vel, stance_foot, f_leg_des) -> TrackResult:
+        if stance_foot is None:
+            return TrackResult(_ZERO3)
+        return TrackResult(project_on_leg(f_leg_des, com_pos, stance_foot))
+
+
+class WbcTracker:
+    """Tracks the desired CoM force with the whole-body QP on a Pinocchio model.
+
+    ``robot``: a :class:`bid_wbc.robot.RobotModel`; ``settings``: the ``[wbc]`` table parsed
+    into :class:`bid_wbc.wbc.WbcSettings`.  The QP gets F_CoM,des = F_leg,des + m g.
+    """
+
+    name = "qp"
+
+    def __init__(self, robot, settings, mass: float, gravity: float):
+        from .wbc import WholeBodyController
+
+        self.robot = robot
+        self.controller = WholeBodyController(robot, settings, gravity=gravity)
+        self.weight = np.array([0.0, 0.0, -mass * gravity])
+
+    def track(self, com_pos, com_vel, stance_foot, f_leg_des) -> TrackResult:
+        q, v = self.robot.configuration_from_com(com_pos, com_vel)
+        result = self.controller.step(q, v, stance_foot, f_leg_des + self.weight)
+        return TrackResult(result.f_contact, int(result.status), int(result.iterations))
+
+
+def leg_length(com_pos: np.ndarray, foot: np.ndarray) -> float:
+    """|CoM - foot| [m]."""
+    d = com_pos - foot
+    return math.sqrt(d @ d)

@@ -1,0 +1,112 @@
+"""Reading a closed-loop log and slicing it into per-tick rows.
+
+A log is a dict of numpy arrays (``log.npz``), N ticks, SI units, world frame.  Row k holds the
+state at ``t[k]`` and the forces applied from ``t[k]`` to ``t[k] + dt``.  Keys the viewer reads:
+
+=================  ===========  ==================================================
+key                shape        meaning
+=================  ===========  ==================================================
+``t``              (N,)         time [s]
+``com_pos``        (N, 3)       CoM position [m]
+``foot_pos``       (N, 2, 3)    left, right foot position [m]
+``stance_leg``     (N,)         -1 none, 0 left, 1 right
+``f_leg``          (N, 3)       leg force on the CoM [N]
+``foot_targets``   (N, 2, 3)    the two upcoming foot targets, next first [m]
+``joystick_pos``   (N, 2)       nominal CoM path xy [m]
+``joystick_yaw``   (N,)         nominal heading [rad]
+``com_plan``       (N, P, 3)    optional: planned CoM path sampled at P points [m]
+=================  ===========  ==================================================
+
+Other per-tick keys (``com_vel``, ``phase``, ``f_leg_des``, ``f_ext``, ``cmd_vel``, ...) pass
+through untouched.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import BidError
+
+#: key -> trailing shape (``None`` = any length on that axis) the viewer needs.
+REQUIRED_KEYS: dict[str, tuple] = {
+    "t": (),
+    "com_pos": (3,),
+    "foot_pos": (2, 3),
+    "stance_leg": (),
+    "f_leg": (3,),
+    "foot_targets": (2, 3),
+    "joystick_pos": (2,),
+    "joystick_yaw": (),
+}
+OPTIONAL_KEYS: dict[str, tuple] = {"com_plan": (None, 3)}
+
+
+class LogFormatError(BidError, ValueError):
+    """A log lacks a key the viewer needs, or an array has the wrong shape."""
+
+    def __init__(self, field: str, value: object, allowed: str):
+        self.field = field
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f"{field} = {value!r}: {allowed}")
+
+
+def _shape_matches(shape: tuple, expected: tuple) -> bool:
+    return len(shape) == len(expected) and all(e is None or s == e for s, e in zip(shape, expected))
+
+
+def validate_log(log: dict) -> int:
+    """Check the keys and shapes the viewer needs; return the number of ticks N."""
+    missing = [key for key in REQUIRED_KEYS if key not in log]
+    if missing:
+        raise LogFormatError("log keys", sorted(log), f"missing {missing}; required {list(REQUIRED_KEYS)}")
+    n_ticks = int(np.shape(log["t"])[0]) if np.ndim(log["t"]) == 1 else -1
+    if n_ticks < 1:
+        raise LogFormatError("log['t'].shape", np.shape(log["t"]), "shape (N,) with N >= 1")
+    for key, trailing in {**REQUIRED_KEYS, **OPTIONAL_KEYS}.items():
+        if key not in log:
+            continue
+        shape = tuple(np.shape(log[key]))
+        if shape[:1] != (n_ticks,) or not _shape_matches(shape[1:], trailing):
+            want = ", ".join(["N"] + ["P" if e is None else str(e) for e in trailing])
+            raise LogFormatError(f"log[{key!r}].shape", shape, f"shape ({want}) with N = {n_ticks}")
+    return n_ticks
+
+
+def load_log(path) -> dict:
+    """Read ``log.npz`` into a dict of numpy arrays and check it (see :func:`validate_log`)."""
+    path = Path(path)
+    if not path.is_file():
+        raise LogFormatError("log path", str(path), "an existing .npz file written by `bid-wbc run`")
+    with np.load(path, allow_pickle=False) as data:
+        log = {key: data[key] for key in data.files}
+    validate_log(log)
+    return log
+
+
+def log_row(log: dict, k: int) -> dict:
+    """Row k of the log: every per-tick array indexed at k (scalars/metadata are left out)."""
+    n_ticks = len(log["t"])
+    return {key: value[k] for key, value in log.items()
+            if isinstance(value, np.ndarray) and value.ndim >= 1 and value.shape[0] == n_ticks}
+
+
+def frame_indices(t: np.ndarray, fps: float) -> np.ndarray:
+    """Tick indices of the frames of a ``fps`` [1/s] animation covering ``t[0] .. t[-1]``.
+
+    Frame i shows the tick nearest to ``t[0] + i / fps``; there are floor(duration * fps) + 1
+    frames (the first at t[0], the last within 1/fps of t[-1]).
+    """
+    if fps <= 0:
+        raise LogFormatError("fps", fps, "a positive frame rate [1/s]")
+    t = np.asarray(t, dtype=float)
+    duration = float(t[-1] - t[0])
+    n_frames = int(np.floor(duration * fps + 1e-9)) + 1
+    times = t[0] + np.arange(n_frames) / fps
+    right = np.clip(np.searchsorted(t, times), 1, max(len(t) - 1, 1))
+    left = right - 1
+    if len(t) == 1:
+        return np.zeros(n_frames, dtype=int)
+    nearer_left = (times - t[left]) <= (t[right] - times)
+    return np.where(nearer_left, left, right).astype(int)

@@ -1,0 +1,158 @@
+"""Contact models of the whole-body QP: one 3D world-frame force per active contact.
+
+* :class:`LegContact` - "massless_leg_point_foot" (the paper's robot): the stance foot is a world
+  point; a massless leg between the foot and an attachment frame (the CoM body) transmits a force
+  ``f`` acting on the attachment frame.  No kinematic constraint on the body; instead ``f`` is
+  parallel to the leg: with ``u = (p_attach - p_foot) / |p_attach - p_foot|`` the two components
+  of ``f`` orthogonal to ``u`` are zero, ``0 <= u.f <= max_force`` (pushes only, force limit) and
+  ``|f_x|, |f_y| <= mu f_z`` (friction pyramid at the foot, flat ground, z up).  With all
+  inequalities inactive the least-squares optimum of ``f`` is the projection (29) ``u u^T F``.
+* :class:`PointContact` - "rigid_point_foot" (multibody robots): a frame that does not move in
+  stance, ``J v_dot + Jdot v = 0``; ``0 <= f_z <= max_force`` and the friction pyramid.
+
+The force is the force the ground (through the leg) applies on the robot, world frame [N].
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from .layout import VariableLayout
+from .state import WbcState
+
+UNILATERAL = "unilateral"
+FORCE_LIMIT = "force_limit"
+FRICTION = "friction"
+_MIN_LEG_LENGTH = 1e-9  # [m] below this the leg direction is undefined and the force is zero
+
+
+class ContactRows(NamedTuple):
+    """What one contact adds to the QP (physical units; the builder normalises).
+
+    jacobian: (3, nv) J, the force enters the dynamics as J^T f.
+    eq_vdot, eq_force, eq_rhs: equality rows ``eq_vdot v_dot + eq_force f = eq_rhs``.
+    eq_unit: reference magnitude of the equality rows ([N] or [m/s^2]).
+    in_force, in_lower, in_upper: inequality rows ``in_lower <= in_force f <= in_upper`` [N].
+    in_groups: per inequality row, the (lower-bound group, upper-bound group) names, or None.
+    """
+
+    jacobian: np.ndarray
+    eq_vdot: np.ndarray
+    eq_force: np.ndarray
+    eq_rhs: np.ndarray
+    eq_unit: float
+    in_force: np.ndarray
+    in_lower: np.ndarray
+    in_upper: np.ndarray
+    in_groups: tuple
+
+
+def _pyramid_rows(mu: float) -> np.ndarray:
+    """Linearised friction pyramid ``[+-1, 0, -mu] f <= 0``, ``[0, +-1, -mu] f <= 0``."""
+    return np.array([[1.0, 0.0, -mu], [-1.0, 0.0, -mu], [0.0, 1.0, -mu], [0.0, -1.0, -mu]])
+
+
+class Contact:
+    """Base class of a contact: one 3D force and the rows it adds to the QP."""
+
+    name = "contact"
+
+    def compute(self, state: WbcState, layout: VariableLayout) -> ContactRows:
+        """Rows of this tick (reads ``state``; does not run Pinocchio)."""
+        raise NotImplementedError
+
+    def frames(self) -> tuple[str, ...]:
+        """Frames whose kinematics the state must compute."""
+        return ()
+
+
+class LegContact(Contact):
+    """A massless leg from a world point foot to ``attachment`` (see the module docstring)."""
+
+    def __init__(self, name: str, attachment: str, mu: float, max_force: float):
+        self.name = name
+        self.attachment = attachment
+        self.mu = float(mu)
+        self.max_force = float(max_force)
+        self.foot = np.zeros(3)
+        self.direction = np.array([0.0, 0.0, 1.0])  # u of the last compute()
+        self.length = 0.0                           # |p_attach - p_foot| of the last compute() [m]
+        self._eq_vdot: np.ndarray | None = None
+        self._eq_force = np.zeros((2, 3))
+        self._eq_rhs = np.zeros(2)
+        self._in_force = np.vstack([np.zeros((1, 3)), _pyramid_rows(self.mu)])
+        self._in_lower = np.array([0.0, -np.inf, -np.inf, -np.inf, -np.inf])
+        self._in_upper = np.array([self.max_force, 0.0, 0.0, 0.0, 0.0])
+        self._groups = ((UNILATERAL, FORCE_LIMIT),) + ((None, FRICTION),) * 4
+
+    def frames(self):
+        return (self.attachment,)
+
+    def set_foot(self, foot_pos: np.ndarray) -> None:
+        """World position of the stance foot [m] (where it touched down)."""
+        self.foot[:] = foot_pos
+
+    def compute(self, state, layout):
+        if self._eq_vdot is None or self._eq_vdot.shape[1] != layout.nv:
+            self._eq_vdot = np.zeros((2, layout.nv))
+        leg = state.frame_position(self.attachment) - self.foot
+        self.length = float(np.sqrt(leg @ leg))
+        if self.length > _MIN_LEG_LENGTH:
+            u = leg / self.length
+            self._in_upper[0] = self.max_force
+        else:  # zero-length leg: no direction, no force
+            u = np.array([0.0, 0.0, 1.0])
+            self._in_upper[0] = 0.0
+        self.direction[:] = u
+        # orthonormal complement (e1, e2) of u: f . e1 = f . e2 = 0 keeps f along the leg
+        helper = np.array([1.0, 0.0, 0.0]) if abs(u[0]) < 0.8 else np.array([0.0, 1.0, 0.0])
+        e1 = np.cross(u, helper)
+        e1 /= np.sqrt(e1 @ e1)
+        self._eq_force[0] = e1
+        self._eq_force[1] = np.cross(u, e1)
+        self._in_force[0] = u
+        return ContactRows(state.frame_jacobian(self.attachment), self._eq_vdot, self._eq_force,
+                           self._eq_rhs, layout.force_scale, self._in_force, self._in_lower,
+                           self._in_upper, self._groups)
+
+    def projection(self, f_leg_des: np.ndarray) -> np.ndarray:
+        """Projection (29) ``u u^T F_leg,des`` with the direction of the last compute() [N]."""
+        return self.direction * (self.direction @ f_leg_des)
+
+    def fallback_force(self, f_leg_des: np.ndarray) -> np.ndarray:
+        """Force used when the QP fails: the projection (29) clipped to ``[0, max_force]`` along
+        the leg, and zero when the leg lies outside the friction pyramid [N]."""
+        u = self.direction
+        if self.length <= _MIN_LEG_LENGTH or abs(u[0]) > self.mu * u[2] \
+                or abs(u[1]) > self.mu * u[2]:
+            return np.zeros(3)
+        return u * min(max(float(u @ f_leg_des), 0.0), self.max_force)
+
+
+class PointContact(Contact):
+    """A rigid point contact at ``frame`` (multibody robots; see the module docstring)."""
+
+    def __init__(self, name: str, frame: str, mu: float, max_force: float):
+        self.name = name
+        self.frame = frame
+        self.mu = float(mu)
+        self.max_force = float(max_force)
+        self._eq_force = np.zeros((3, 3))
+        self._in_force = np.vstack([[0.0, 0.0, 1.0], _pyramid_rows(self.mu)])
+        self._in_lower = np.array([0.0, -np.inf, -np.inf, -np.inf, -np.inf])
+        self._in_upper = np.array([self.max_force, 0.0, 0.0, 0.0, 0.0])
+        self._groups = ((UNILATERAL, FORCE_LIMIT),) + ((None, FRICTION),) * 4
+
+    def frames(self):
+        return (self.frame,)
+
+    def compute(self, state, layout):
+        jacobian = state.frame_jacobian(self.frame)
+        return ContactRows(jacobian, jacobian, self._eq_force, -state.frame_drift(self.frame),
+                           layout.accel_scale, self._in_force, self._in_lower, self._in_upper,
+                           self._groups)
+
+    def fallback_force(self, f_leg_des: np.ndarray) -> np.ndarray:
+        """Force used when the QP fails: none [N]."""
+        return np.zeros(3)

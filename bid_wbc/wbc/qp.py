@@ -1,0 +1,245 @@
+"""Assemble the whole-body QP (:func:`build_qp`, inspectable) and solve it with ProxQP.
+
+The problem, in the normalised variables ``x = x_phys / layout.scale``::
+
+    minimise    1/2 x^T H x + g^T x
+    subject to  A x = b            dynamics M v_dot + h = S^T tau + sum J_c^T f_c (all nv rows;
+                                   the root rows are the unactuated ones), contact equalities
+                l <= C x <= u      contact inequalities, torque limits
+
+``H, g`` sum the tasks' ``1/2 w ||(A_t x_phys - b_t) / unit_t||^2``.  Dynamics rows are divided by
+``layout.force_scale``.  :class:`QpSolver` keeps one ``proxqp.dense.QP`` per problem size, built
+once (``init`` with the Ruiz preconditioner), then ``update`` (preconditioner kept) + ``solve``
+warm-started from the previous result (DESIGN pitfall 10).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Sequence
+
+import numpy as np
+from proxsuite import proxqp
+
+from ..errors import BidError
+from .contacts import Contact
+from .layout import VariableLayout
+from .state import WbcState
+from .tasks import Task
+
+
+class NoSolutionFound(BidError, RuntimeError):
+    """ProxQP did not solve the QP of a tick.  ``problem`` is a copy of the :class:`QpProblem`,
+    so the failure can be saved (e.g. ``np.savez``) and replayed."""
+
+    def __init__(self, problem: "QpProblem", status: str, iterations: int):
+        self.problem = problem
+        self.status = status
+        self.iterations = iterations
+        super().__init__(f"whole-body QP not solved: ProxQP status {status} after {iterations} "
+                         f"iterations (n = {problem.layout.n}, n_eq = {problem.A.shape[0]}, "
+                         f"n_in = {problem.C.shape[0]}, contacts: "
+                         f"{', '.join(problem.layout.contacts) or 'none'})")
+
+
+@dataclass(frozen=True, eq=False)
+class QpProblem:
+    """One tick's QP in normalised variables (see the module docstring).
+
+    The arrays may be the builder's buffers, overwritten at the next tick: :meth:`copy` keeps them.
+
+    Attributes:
+        H, g: cost ``1/2 x^T H x + g^T x``.
+        A, b: equalities ``A x = b``; ``eq_labels`` names each row.
+        C, l, u: inequalities ``l <= C x <= u``; ``in_groups`` gives per row the
+            (lower-bound group, upper-bound group), e.g. ("unilateral", "force_limit").
+        layout: variable layout; ``layout.to_physical(x)`` gives SI units.
+    """
+
+    H: np.ndarray
+    g: np.ndarray
+    A: np.ndarray
+    b: np.ndarray
+    C: np.ndarray
+    l: np.ndarray
+    u: np.ndarray
+    layout: VariableLayout
+    eq_labels: tuple[str, ...]
+    in_groups: tuple
+
+    def copy(self) -> "QpProblem":
+        """A copy whose arrays are independent of the builder."""
+        return replace(self, **{name: getattr(self, name).copy()
+                                for name in ("H", "g", "A", "b", "C", "l", "u")})
+
+    def objective(self, x: np.ndarray) -> float:
+        """Cost ``1/2 x^T H x + g^T x`` at normalised ``x``."""
+        return float(0.5 * x @ self.H @ x + self.g @ x)
+
+
+class QpBuilder:
+    """Builds :class:`QpProblem` for a fixed layout into preallocated buffers."""
+
+    def __init__(self, layout: VariableLayout, contacts: Sequence[Contact], state: WbcState,
+                 torque_limits: np.ndarray):
+        self.layout = layout
+        n, nv = layout.n, layout.nv
+        rows = [contact.compute(state, layout) for contact in contacts]
+        n_eq = nv + sum(len(r.eq_rhs) for r in rows)
+        self.limited = np.flatnonzero(np.isfinite(torque_limits))
+        n_in = sum(len(r.in_lower) for r in rows) + len(self.limited)
+        self.H = np.zeros((n, n))
+        self.g = np.zeros(n)
+        self.A = np.zeros((n_eq, n))
+        self.b = np.zeros(n_eq)
+        self.C = np.zeros((n_in, n))
+        self.l = np.zeros(n_in)
+        self.u = np.zeros(n_in)
+        root_nv = nv - layout.n_tau
+        # constant block: -S^T tau in the actuated dynamics rows (normalised)
+        self.A[root_nv:nv, layout.tau] = -np.eye(layout.n_tau) * layout.torque_scale \
+            / layout.force_scale
+        eq_labels = ["dynamics:root"] * root_nv + ["dynamics:joints"] * layout.n_tau
+        in_groups: list = []
+        for contact, r in zip(contacts, rows):
+            eq_labels += [f"contact:{contact.name}"] * len(r.eq_rhs)
+            in_groups += list(r.in_groups)
+        start = n_in - len(self.limited)
+        for k, joint in enumerate(self.limited):
+            self.C[start + k, layout.tau.start + joint] = 1.0
+            self.u[start + k] = torque_limits[joint] / layout.torque_scale
+            self.l[start + k] = -self.u[start + k]
+            in_groups.append(("torque_limit", "torque_limit"))
+        self.eq_labels = tuple(eq_labels)
+        self.in_groups = tuple(in_groups)
+        self._constant_key: tuple | None = None
+        self._H_const = np.zeros((n, n))
+        self._g_const = np.zeros(n)
+        self.problem = QpProblem(self.H, self.g, self.A, self.b, self.C, self.l, self.u, layout,
+                                 self.eq_labels, self.in_groups)
+
+    def build(self, state: WbcState, tasks: Sequence[Task],
+              contacts: Sequence[Contact]) -> QpProblem:
+        """Fill the buffers for this tick from ``state`` (already updated) and return the problem."""
+        layout = self.layout
+        nv, force_scale = layout.nv, layout.force_scale
+        # ---- cost: constant tasks cached once, the others each tick
+        key = tuple((id(t), t.weight) for t in tasks if t.constant)
+        if key != self._constant_key:
+            self._H_const[:] = 0.0
+            self._g_const[:] = 0.0
+            for task in tasks:
+                if task.constant:
+                    self._add_task(task, state, self._H_const, self._g_const)
+            self._constant_key = key
+        self.H[:] = self._H_const
+        self.g[:] = self._g_const
+        for task in tasks:
+            if not task.constant and task.weight > 0.0:
+                self._add_task(task, state, self.H, self.g)
+        # ---- dynamics rows: (M v_dot - sum J^T f - S^T tau) / F = -h / F
+        self.A[:nv, :nv] = state.mass_matrix * (layout.accel_scale / force_scale)
+        self.b[:nv] = state.nonlinear * (-1.0 / force_scale)
+        eq_row, in_row = nv, 0
+        for index, contact in enumerate(contacts):
+            rows = contact.compute(state, layout)
+            cols = layout.force(index)
+            self.A[:nv, cols] = -rows.jacobian.T
+            k = len(rows.eq_rhs)
+            self.A[eq_row:eq_row + k, :nv] = rows.eq_vdot * (layout.accel_scale / rows.eq_unit)
+            self.A[eq_row:eq_row + k, cols] = rows.eq_force * (force_scale / rows.eq_unit)
+            self.b[eq_row:eq_row + k] = rows.eq_rhs * (1.0 / rows.eq_unit)
+            eq_row += k
+            m = len(rows.in_lower)
+            self.C[in_row:in_row + m, cols] = rows.in_force
+            self.l[in_row:in_row + m] = rows.in_lower * (1.0 / force_scale)
+            self.u[in_row:in_row + m] = rows.in_upper * (1.0 / force_scale)
+            in_row += m
+        return self.problem
+
+    def _add_task(self, task: Task, state: WbcState, H: np.ndarray, g: np.ndarray) -> None:
+        A, b = task.compute(state, self.layout)
+        unit = task.unit(self.layout)
+        A_n = A * (self.layout.scale / unit)
+        weighted = task.weight * A_n.T
+        H += weighted @ A_n
+        g -= weighted @ (b * (1.0 / unit))
+
+
+def build_qp(state: WbcState, tasks: Sequence[Task], contacts: Sequence[Contact],
+             layout: VariableLayout, torque_limits: np.ndarray | None = None) -> QpProblem:
+    """Assemble the QP of one tick (allocating; the controller reuses a :class:`QpBuilder`).
+
+    ``state`` must be updated for the tick; ``layout.contacts`` must match ``contacts``.
+    """
+    if len(layout.contacts) != len(contacts):
+        raise BidError(f"build_qp: layout has {len(layout.contacts)} contacts, got {len(contacts)}")
+    limits = np.full(layout.n_tau, np.inf) if torque_limits is None else np.asarray(torque_limits)
+    return QpBuilder(layout, contacts, state, limits).build(state, tasks, contacts).copy()
+
+
+@dataclass(frozen=True, eq=False)
+class SolverOutput:
+    """Result of :meth:`QpSolver.solve`: normalised primal ``x``, duals ``y`` (equalities) and
+    ``z`` (inequalities, > 0 at an active upper bound, < 0 at an active lower bound)."""
+
+    x: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    solved: bool
+    status: str
+    iterations: int
+
+
+class QpSolver:
+    """Persistent ProxQP solvers, one per problem size (init once, then update + warm start)."""
+
+    def __init__(self, eps_abs: float = 1e-9, max_iter: int = 1000):
+        self.eps_abs = float(eps_abs)
+        self.max_iter = int(max_iter)
+        self._solvers: dict[tuple[int, int, int], proxqp.dense.QP] = {}
+        self._cold: set[tuple[int, int, int]] = set()
+        self.n_init = 0  # number of ProxQP initialisations so far (for inspection / tests)
+
+    def solve(self, problem: QpProblem) -> SolverOutput:
+        """Solve ``problem``; never raises on a solver failure (see ``SolverOutput.solved``)."""
+        n, n_eq, n_in = problem.H.shape[0], problem.A.shape[0], problem.C.shape[0]
+        key = (n, n_eq, n_in)
+        A, b = (problem.A, problem.b) if n_eq else (None, None)
+        C, l, u = (problem.C, problem.l, problem.u) if n_in else (None, None, None)
+        qp = self._solvers.get(key)
+        if qp is None:
+            qp = proxqp.dense.QP(n, n_eq, n_in)
+            qp.settings.eps_abs = self.eps_abs
+            qp.settings.eps_rel = 0.0
+            qp.settings.max_iter = self.max_iter
+            qp.settings.verbose = False
+            qp.init(problem.H, problem.g, A, b, C, l, u, compute_preconditioner=True)
+            qp.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            self._solvers[key] = qp
+            self.n_init += 1
+        else:
+            if key in self._cold:
+                qp.settings.initial_guess = proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
+            qp.update(problem.H, problem.g, A, b, C, l, u, update_preconditioner=False)
+        qp.solve()
+        if key in self._cold:
+            qp.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            self._cold.discard(key)
+        results = qp.results
+        status = results.info.status
+        x = np.array(results.x)
+        solved = status == proxqp.PROXQP_SOLVED and bool(np.all(np.isfinite(x)))
+        if not solved:
+            self._cold.add(key)  # a failed result is no warm start for the next tick
+        return SolverOutput(x, np.array(results.y), np.array(results.z), solved, status.name,
+                            int(results.info.iter))
+
+    def active_groups(self, problem: QpProblem, z: np.ndarray, tol: float = 1e-7) -> set[str]:
+        """Names of the inequality groups with a non-zero multiplier (binding constraints)."""
+        active: set[str] = set()
+        for (lower, upper), z_row in zip(problem.in_groups, z):
+            if z_row > tol and upper:
+                active.add(upper)
+            elif z_row < -tol and lower:
+                active.add(lower)
+        return active

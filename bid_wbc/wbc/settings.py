@@ -1,0 +1,105 @@
+"""Settings of the whole-body QP: the ``[wbc]`` table of a controller TOML.
+
+All task weights act on residuals normalised by the robot's scale (forces in units of the body
+weight m g, accelerations in units of g), so weights are dimensionless and comparable across
+robots.  Every key is optional; unknown keys and out-of-range values raise
+:class:`bid_wbc.errors.ConfigError` naming ``wbc.<key>``::
+
+    [wbc]
+    w_momentum = 1.0             # linear momentum rate -> F_com,des (the main task)
+    w_angular_momentum = 1e-2    # angular momentum rate -> 0 (free-flyer robots only)
+    w_swing_foot = 1e-1          # swing-foot frame acceleration (PD on position, multibody only)
+    w_posture = 1e-3             # joint acceleration (PD towards the neutral posture)
+    reg_acceleration = 1e-9      # regularisation of v_dot
+    reg_force = 1e-9             # regularisation of the contact forces
+    reg_torque = 1e-9            # regularisation of the joint torques
+    swing_kp = 400.0             # [1/s^2]
+    swing_kd = 40.0              # [1/s]
+    posture_kp = 100.0           # [1/s^2]
+    posture_kd = 20.0            # [1/s]
+    eps_abs = 1e-9               # ProxQP tolerance on the normalised problem (~5e-7 N for 50 kg)
+    max_iter = 1000              # ProxQP iteration limit per tick
+    strict = false               # true: raise NoSolutionFound instead of the fallback
+    # mu = 1.0                   # override robot.toml [contact] mu [-]
+    # max_leg_force = 10000.0    # override robot.toml [contact] max_leg_force [N]
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+from ..errors import ConfigError
+from ..tomlio import check_keys, finite_float, number
+
+
+@dataclass(frozen=True)
+class WbcSettings:
+    """Weights, gains and solver settings of :class:`bid_wbc.wbc.WholeBodyController`.
+
+    Weights and regularisations are dimensionless (normalised residuals, see the module doc).
+    With the regularisations <= 1e-8 and all inequalities inactive, the point-mass leg force
+    equals the projection (29) to about ``reg / w_momentum`` relative.
+    """
+
+    w_momentum: float = 1.0
+    w_angular_momentum: float = 1e-2
+    w_swing_foot: float = 1e-1
+    w_posture: float = 1e-3
+    reg_acceleration: float = 1e-9
+    reg_force: float = 1e-9
+    reg_torque: float = 1e-9
+    swing_kp: float = 400.0   # [1/s^2]
+    swing_kd: float = 40.0    # [1/s]
+    posture_kp: float = 100.0  # [1/s^2]
+    posture_kd: float = 20.0  # [1/s]
+    eps_abs: float = 1e-9
+    max_iter: int = 1000
+    strict: bool = False
+    mu: float | None = None            # [-] overrides the robot's mu when set
+    max_leg_force: float | None = None  # [N] overrides the robot's max_leg_force when set
+
+    def __post_init__(self) -> None:
+        for name in ("w_angular_momentum", "w_swing_foot", "w_posture", "reg_acceleration",
+                     "reg_force", "reg_torque", "swing_kp", "swing_kd", "posture_kp",
+                     "posture_kd"):
+            finite_float(getattr(self, name), f"wbc.{name}", minimum=0.0)
+        finite_float(self.w_momentum, "wbc.w_momentum", minimum=0.0, strict_min=True)
+        finite_float(self.eps_abs, "wbc.eps_abs", minimum=0.0, maximum=1e-2, strict_min=True)
+        if isinstance(self.max_iter, bool) or not isinstance(self.max_iter, int) \
+                or self.max_iter < 1:
+            raise ConfigError("wbc.max_iter", self.max_iter, "must be an integer >= 1")
+        if not isinstance(self.strict, bool):
+            raise ConfigError("wbc.strict", self.strict, "must be true or false")
+        for name in ("mu", "max_leg_force"):
+            value = getattr(self, name)
+            if value is not None:
+                finite_float(value, f"wbc.{name}", minimum=0.0, strict_min=True)
+
+    @classmethod
+    def from_table(cls, table: dict | None, source: str | None = None) -> "WbcSettings":
+        """Validate the ``[wbc]`` table of a controller TOML (``{}`` or None -> defaults)."""
+        table = dict(table or {})
+        names = {f.name for f in fields(cls)}
+        check_keys(table, names, "wbc", source or "")
+        values: dict = {}
+        defaults = cls()
+        for name in names:
+            if name not in table:
+                continue
+            default = getattr(defaults, name)
+            if name == "max_iter":
+                value = table[name]
+                if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                    raise ConfigError("wbc.max_iter", value, "must be an integer >= 1", source)
+                values[name] = value
+            elif name == "strict":
+                if not isinstance(table[name], bool):
+                    raise ConfigError("wbc.strict", table[name], "must be true or false", source)
+                values[name] = table[name]
+            elif name in ("mu", "max_leg_force"):
+                values[name] = number(table, name, "wbc", source, minimum=0.0, strict_min=True)
+            elif name in ("w_momentum", "eps_abs"):
+                values[name] = number(table, name, "wbc", source, minimum=0.0, strict_min=True,
+                                      maximum=1e-2 if name == "eps_abs" else None)
+            else:
+                values[name] = number(table, name, "wbc", source, default=default, minimum=0.0)
+        return cls(**values)

@@ -1,0 +1,115 @@
+"""One Pinocchio evaluation per control tick; tasks and contacts read from it, never recompute.
+
+:meth:`WbcState.update` runs, once per tick,
+
+* ``crba`` -> mass matrix M(q) (symmetrised),
+* ``nonLinearEffects`` -> h(q, v) = C(q, v) v + g(q) [N, N m],
+* ``computeCentroidalMapTimeVariation`` -> centroidal map A_g(q) and its time variation
+  dA_g(q, v) (rows: linear [N s], angular [N m s]), and the CoM position,
+* for the registered frames only: ``forwardKinematics(q, v, 0)``, ``computeJointJacobians``,
+  ``updateFramePlacements`` -> frame position, LOCAL_WORLD_ALIGNED Jacobian, velocity and the
+  classical-acceleration drift Jdot v (the frame acceleration at v_dot = 0).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import BidError
+from ..robot import RobotModel
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+class WbcState:
+    """Kinematic and dynamic quantities of one tick, computed by :meth:`update`.
+
+    Attributes (valid after :meth:`update`):
+        q, v: configuration and velocity of the tick.
+        mass_matrix: (nv, nv) M [kg, kg m^2].
+        nonlinear: (nv,) h = C v + g [N, N m].
+        centroidal_map: (6, nv) A_g, momentum h_g = A_g v (linear rows first).
+        centroidal_drift: (6,) dA_g v, so that d/dt h_g = A_g v_dot + dA_g v [N, N m].
+        com: (3,) CoM position [m].
+    """
+
+    def __init__(self, robot: RobotModel, model: pin.Model | None = None):
+        """``model`` defaults to ``robot.model`` (pass a copy to change e.g. its gravity)."""
+        self.robot = robot
+        self.model = robot.model if model is None else model
+        self.data = self.model.createData()
+        nv = self.model.nv
+        self.q = pin.neutral(self.model)
+        self.v = np.zeros(nv)
+        self.mass_matrix = np.zeros((nv, nv))
+        self.nonlinear = np.zeros(nv)
+        self.centroidal_map = np.zeros((6, nv))
+        self.centroidal_drift = np.zeros(6)
+        self.com = np.zeros(3)
+        self._zero_acc = np.zeros(nv)
+        self._frames: dict[str, int] = {}
+        self._jacobian: dict[str, np.ndarray] = {}
+        self._position: dict[str, np.ndarray] = {}
+        self._velocity: dict[str, np.ndarray] = {}
+        self._drift: dict[str, np.ndarray] = {}
+        self._triu = np.triu_indices(nv, 1)
+        self.updated = False
+
+    def register_frame(self, name: str) -> None:
+        """Ask for the kinematics of frame ``name`` at every :meth:`update`."""
+        if name not in self._frames:
+            self._frames[name] = self.robot.frame_id(name)
+            self._jacobian[name] = np.zeros((3, self.model.nv))
+            self._position[name] = np.zeros(3)
+            self._velocity[name] = np.zeros(3)
+            self._drift[name] = np.zeros(3)
+
+    def update(self, q: np.ndarray, v: np.ndarray) -> None:
+        """Run Pinocchio once for the tick's ``q`` and ``v`` (see the module docstring)."""
+        model, data = self.model, self.data
+        q = np.asarray(q, dtype=float)
+        v = np.asarray(v, dtype=float)
+        if q.shape != (model.nq,) or v.shape != (model.nv,):
+            raise BidError(f"state: q has shape {q.shape}, v {v.shape}; robot "
+                           f"{self.robot.name!r} needs ({model.nq},) and ({model.nv},)")
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            raise BidError(f"state: q = {q}, v = {v} are not finite")
+        self.q[:] = q
+        self.v[:] = v
+        mass = pin.crba(model, data, q)
+        self.mass_matrix[:] = mass
+        lower = self._triu[::-1]
+        self.mass_matrix[lower] = mass[self._triu]  # crba fills the upper triangle
+        self.nonlinear[:] = pin.nonLinearEffects(model, data, q, v)
+        pin.computeCentroidalMapTimeVariation(model, data, q, v)
+        self.centroidal_map[:] = data.Ag
+        self.centroidal_drift[:] = data.dAg @ v
+        self.com[:] = data.com[0]
+        if self._frames:
+            pin.forwardKinematics(model, data, q, v, self._zero_acc)
+            pin.computeJointJacobians(model, data, q)
+            pin.updateFramePlacements(model, data)
+            for name, frame_id in self._frames.items():
+                self._jacobian[name][:] = pin.getFrameJacobian(model, data, frame_id, _LWA)[:3]
+                self._position[name][:] = data.oMf[frame_id].translation
+                self._velocity[name][:] = pin.getFrameVelocity(model, data, frame_id, _LWA).linear
+                self._drift[name][:] = pin.getFrameClassicalAcceleration(model, data, frame_id,
+                                                                         _LWA).linear
+        self.updated = True
+
+    # ------------------------------------------------------------------ frame access
+    def frame_position(self, name: str) -> np.ndarray:
+        """World position of a registered frame [m]."""
+        return self._position[name]
+
+    def frame_jacobian(self, name: str) -> np.ndarray:
+        """(3, nv) translational Jacobian of a registered frame, LOCAL_WORLD_ALIGNED."""
+        return self._jacobian[name]
+
+    def frame_velocity(self, name: str) -> np.ndarray:
+        """World linear velocity of a registered frame [m/s]."""
+        return self._velocity[name]
+
+    def frame_drift(self, name: str) -> np.ndarray:
+        """Classical acceleration of a registered frame at v_dot = 0, i.e. Jdot v [m/s^2]."""
+        return self._drift[name]

@@ -1,0 +1,161 @@
+"""Weighted least-squares tasks of the whole-body QP.
+
+A task is a residual ``A x_phys - b`` over the physical decision vector (see
+:mod:`bid_wbc.wbc.layout`) with a weight; the QP minimises
+``1/2 sum_t weight_t * || (A_t x_phys - b_t) / unit_t ||^2``, where ``unit_t`` is the reference
+magnitude of the residual (a force [N], an acceleration [m/s^2] or a moment [N m]), so that weights
+are dimensionless.  Tasks read :class:`bid_wbc.wbc.state.WbcState`; they never run Pinocchio.
+
+Adding a task: subclass :class:`Task`, implement :meth:`Task.compute` and :meth:`Task.unit`.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .layout import VariableLayout
+from .state import WbcState
+
+
+class Task:
+    """Base class: a weighted residual ``A x_phys - b``.
+
+    Attributes:
+        name: label (for inspection).
+        weight: dimensionless weight (>= 0).
+        constant: True when (A, b) never change, so the QP builder may cache its contribution.
+    """
+
+    name = "task"
+    constant = False
+
+    def __init__(self, weight: float):
+        self.weight = float(weight)
+
+    def compute(self, state: WbcState, layout: VariableLayout) -> tuple[np.ndarray, np.ndarray]:
+        """Return ``(A, b)``: A is (k, layout.n) over the physical decision vector, b is (k,)."""
+        raise NotImplementedError
+
+    def unit(self, layout: VariableLayout) -> float:
+        """Reference magnitude of the residual; residuals are divided by it."""
+        return layout.accel_scale
+
+
+class LinearMomentumTask(Task):
+    """Rate of the centroidal linear momentum equals a desired CoM force.
+
+    ``A_g,lin v_dot + dA_g,lin v = F_com,des`` [N]: for the point mass ``m a_com = F_com,des``,
+    where the template gives ``F_com,des = F_leg,des + m g`` (28), g = (0, 0, -9.81) m/s^2.
+    """
+
+    name = "linear_momentum"
+
+    def __init__(self, weight: float):
+        super().__init__(weight)
+        self.target = np.zeros(3)  # F_com,des [N]
+
+    def set_target(self, f_com_des: np.ndarray) -> None:
+        """Desired rate of linear momentum = desired net force on the CoM [N]."""
+        self.target[:] = f_com_des
+
+    def compute(self, state, layout):
+        A = np.zeros((3, layout.n))
+        A[:, layout.vdot] = state.centroidal_map[:3]
+        return A, self.target - state.centroidal_drift[:3]
+
+    def unit(self, layout):
+        return layout.force_scale
+
+
+class AngularMomentumTask(Task):
+    """Rate of the centroidal angular momentum equals a target (default 0) [N m]."""
+
+    name = "angular_momentum"
+
+    def __init__(self, weight: float):
+        super().__init__(weight)
+        self.target = np.zeros(3)
+
+    def compute(self, state, layout):
+        A = np.zeros((3, layout.n))
+        A[:, layout.vdot] = state.centroidal_map[3:]
+        return A, self.target - state.centroidal_drift[3:]
+
+    def unit(self, layout):
+        return layout.torque_scale
+
+
+class FramePositionTask(Task):
+    """Frame acceleration follows a PD on its position (e.g. a swing foot) [m/s^2].
+
+    ``J v_dot + Jdot v = a_ref + kp (p_ref - p) + kd (v_ref - v_frame)``.  The frame must be
+    registered with the state (:meth:`WbcState.register_frame`).
+    """
+
+    name = "frame_position"
+
+    def __init__(self, frame: str, weight: float, kp: float, kd: float):
+        super().__init__(weight)
+        self.frame = frame
+        self.name = f"frame_position:{frame}"
+        self.kp = float(kp)
+        self.kd = float(kd)
+        self.position = np.zeros(3)
+        self.velocity = np.zeros(3)
+        self.acceleration = np.zeros(3)
+
+    def set_reference(self, position: np.ndarray, velocity: np.ndarray | None = None,
+                      acceleration: np.ndarray | None = None) -> None:
+        """Reference position [m], velocity [m/s] and acceleration [m/s^2] of the frame."""
+        self.position[:] = position
+        self.velocity[:] = 0.0 if velocity is None else velocity
+        self.acceleration[:] = 0.0 if acceleration is None else acceleration
+
+    def compute(self, state, layout):
+        A = np.zeros((3, layout.n))
+        A[:, layout.vdot] = state.frame_jacobian(self.frame)
+        desired = (self.acceleration + self.kp * (self.position - state.frame_position(self.frame))
+                   + self.kd * (self.velocity - state.frame_velocity(self.frame)))
+        return A, desired - state.frame_drift(self.frame)
+
+
+class PostureTask(Task):
+    """Actuated joint accelerations follow a PD towards a reference posture [rad/s^2]."""
+
+    name = "posture"
+
+    def __init__(self, q_ref: np.ndarray, root_nv: int, weight: float, kp: float, kd: float):
+        super().__init__(weight)
+        self.q_ref = np.array(q_ref, dtype=float)
+        self.root_nv = int(root_nv)
+        self.kp = float(kp)
+        self.kd = float(kd)
+
+    def compute(self, state, layout):
+        nv, root = layout.nv, self.root_nv
+        A = np.zeros((nv - root, layout.n))
+        A[:, root:nv] = np.eye(nv - root)
+        error = pin.difference(state.model, state.q, self.q_ref)[root:]
+        return A, self.kp * error - self.kd * state.v[root:]
+
+
+class RegularisationTask(Task):
+    """Small diagonal cost on v_dot, forces and torques (normalised), for a unique solution."""
+
+    name = "regularisation"
+    constant = True
+
+    def __init__(self, acceleration: float, force: float, torque: float):
+        super().__init__(1.0)
+        self.weights = (float(acceleration), float(force), float(torque))
+
+    def compute(self, state, layout):
+        # rows pre-divided by each block's scale, so that unit() = 1 normalises nothing further
+        diagonal = np.zeros(layout.n)
+        diagonal[layout.vdot] = np.sqrt(self.weights[0]) / layout.accel_scale
+        diagonal[layout.forces] = np.sqrt(self.weights[1]) / layout.force_scale
+        diagonal[layout.tau] = np.sqrt(self.weights[2]) / layout.torque_scale
+        return np.diag(diagonal), np.zeros(layout.n)
+
+    def unit(self, layout):
+        return 1.0
