@@ -60,7 +60,7 @@ class RobotModel:
     """
 
     name: str
-    model: pin.Model
+    model: pin.Model = field(repr=False)
     urdf_path: Path
     root_joint: str
     contact_model: str

@@ -146,7 +146,7 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
             break
         f_ext = pushes.mean_force(t, dt)
         f_leg = tracked.f_leg
-        if not (np.all(np.isfinite(f_leg)) and np.all(np.isfinite(out.foot_targets))):
+        if not math.isfinite(f_leg[0] + f_leg[1] + f_leg[2] + out.foot_targets.sum()):
             status, reason = "fell", f"t = {t:.3f} s: non-finite leg force or foot target"
             break
 
@@ -178,7 +178,8 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
 
         robot.step(f_leg, f_ext, dt)
         joystick.integrate(dt)
-        if not (np.all(np.isfinite(robot.com_pos)) and np.all(np.isfinite(robot.com_vel))):
+        state = robot.com_pos
+        if not math.isfinite(state[0] + state[1] + state[2] + robot.com_vel.sum()):
             status, reason = "fell", f"t = {t + dt:.3f} s: non-finite CoM state"
             break
 

@@ -23,6 +23,7 @@ initial state.  Loaded from TOML (``examples/scenarios/*.toml``)::
 """
 from __future__ import annotations
 
+from bisect import bisect_right
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -56,6 +57,8 @@ class JoystickSchedule:
             raise ConfigError("joystick.interpolation", self.interpolation,
                               f"one of {', '.join(INTERPOLATIONS)}")
         object.__setattr__(self, "keyframes", frames)
+        object.__setattr__(self, "_times", frames[:, 0].tolist())
+        object.__setattr__(self, "_rows", [tuple(row) for row in frames[:, 1:].tolist()])
 
     @classmethod
     def constant(cls, vx: float, vy: float, yaw_rate: float) -> "JoystickSchedule":
@@ -66,15 +69,15 @@ class JoystickSchedule:
 
     def at(self, t: float) -> tuple[float, float, float]:
         """Command (vx, vy, yaw_rate) at time ``t`` [s]."""
-        frames = self.keyframes
-        i = int(np.searchsorted(frames[:, 0], t, side="right")) - 1
+        times, frames = self._times, self._rows
+        i = bisect_right(times, t) - 1
         if i < 0:
-            return tuple(frames[0, 1:])
+            return frames[0]
         if self.interpolation == "step" or i + 1 >= len(frames):
-            return tuple(frames[i, 1:])
-        t0, t1 = frames[i, 0], frames[i + 1, 0]
-        w = (t - t0) / (t1 - t0)
-        return tuple((1.0 - w) * frames[i, 1:] + w * frames[i + 1, 1:])
+            return frames[i]
+        w = (t - times[i]) / (times[i + 1] - times[i])
+        a, b = frames[i], frames[i + 1]
+        return (a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1]), a[2] + w * (b[2] - a[2]))
 
 
 @dataclass(frozen=True)

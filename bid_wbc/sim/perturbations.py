@@ -37,10 +37,12 @@ class ForceSchedule:
 
     def mean_force(self, t: float, dt: float) -> np.ndarray:
         """Mean external force (3,) [N] over [t, t + dt]: each window weighted by its overlap."""
-        if not self.windows:
-            return np.zeros(3)
-        overlap = np.clip(np.minimum(self._ends, t + dt) - np.maximum(self._starts, t), 0.0, dt)
-        return (overlap / dt) @ self._forces
+        total = np.zeros(3)
+        for window, force in zip(self.windows, self._forces):
+            overlap = min(window.end, t + dt) - max(window.start, t)
+            if overlap > 0.0:
+                total += force * (min(overlap, dt) / dt)
+        return total
 
     def active(self, t: float) -> bool:
         """Whether any window is active at time ``t``."""

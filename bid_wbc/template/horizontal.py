@@ -43,8 +43,9 @@ class CmpNodes:
         self.pos_rows = position_rows(self.times)  # (n, 6)
         self.acc_rows = acceleration_rows(self.times)  # (n, 6)
         self.stacked_rows = np.vstack((self.pos_rows, self.acc_rows))
-        self.end_pos_row = position_rows([stance_time])[0]  # t^T(T_s)
-        self.end_vel_row = velocity_rows([stance_time])[0]  # t_dot^T(T_s)
+        # columns t^T(T_s) and t_dot^T(T_s): take-off position and velocity of a plan
+        self.end_rows = np.column_stack((position_rows([stance_time])[0],
+                                         velocity_rows([stance_time])[0]))
         # d(t_s)^T of (21) acts on p0 and p1 as [1, t_s] (no acceleration part): the p0 part of
         # the CMP is constant and the p1 part is t_s, whose mean and deviation are fixed.
         self.n = n_nodes
@@ -76,11 +77,20 @@ def reduced_boundary_matrix(stance_time: float, flight_time: float) -> np.ndarra
 def plan_horizontal(pos_td: np.ndarray, vel_td: np.ndarray, target_td2: np.ndarray,
                     flight_time: float, z_coeffs: np.ndarray, nodes: CmpNodes,
                     z_floor: float, gravity: float) -> HorizontalPlan:
+    """Plan x(t_s), y(t_s) of one stance, eqs. (18)-(27); see :func:`focus_horizontal`."""
+    coeffs, cmp_mean, cmp_rms = focus_horizontal(pos_td, vel_td, target_td2, flight_time,
+                                                 z_coeffs, nodes, z_floor)
+    return HorizontalPlan(np.array(coeffs), np.array(cmp_mean), np.array(cmp_rms))
+
+
+def focus_horizontal(pos_td, vel_td, target_td2, flight_time: float, z_coeffs: np.ndarray,
+                     nodes: CmpNodes, z_floor: float) -> tuple[list, list, list]:
     """Plan x(t_s), y(t_s) of one stance, eqs. (18)-(27).
 
     ``pos_td``, ``vel_td``: horizontal CoM touch-down state (2,) [m], [m/s];
     ``target_td2``: desired CoM position (2,) at the next touch-down [m];
     ``flight_time``: T_f of the flight after this stance [s]; ``z_coeffs`` (6,): vertical plan.
+    Returns the coefficient rows of x and y, the mean CMP and its RMS deviation as plain floats.
 
     With p0, p1 fixed and p2 = 0, p_chi = [chi_TD, chidot_TD, 0, rhs_chi u + p~_chi r] where u is
     the minimum-norm solution of the reduced system (19) for right-hand side [0, 1] and r its
@@ -144,7 +154,7 @@ def plan_horizontal(pos_td: np.ndarray, vel_td: np.ndarray, target_td2: np.ndarr
     tr = trow[0] * n0 + trow[1] * n1 + trow[2] * n2 - t_mean * mean_r
     tt = trow[4] - t_mean * t_mean
 
-    coeffs, cmp_mean, cmp_rms = [], [], []
+    coeffs, cmp_mean, cmp_rms = [], [], []  # plain floats: the caller assembles arrays once
     for p0, p1, rhs in ((px, vx, rx), (py, vy, ry)):
         # (25): alpha = <r, r>, beta = 2 <p_0, r>, gamma = <p_0, p_0> on the CMP deviations
         beta_half = p1 * tr + rhs * ur
@@ -155,7 +165,7 @@ def plan_horizontal(pos_td: np.ndarray, vel_td: np.ndarray, target_td2: np.ndarr
                        rhs * u2 + p_tilde * n2])  # (20)
         cmp_mean.append(p0 + p1 * t_mean + rhs * mean_u + p_tilde * mean_r)
         cmp_rms.append(math.sqrt(max(cmp_ms, 0.0)))
-    return HorizontalPlan(np.array(coeffs), np.array(cmp_mean), np.array(cmp_rms))
+    return coeffs, cmp_mean, cmp_rms
 
 
 def cmp_trajectory(coeffs_xyz: np.ndarray, times: np.ndarray, stance_time: float,

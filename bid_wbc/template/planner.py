@@ -144,7 +144,7 @@ class BidPlanner:
         out = TemplateOutput(
             phase=machine.phase, stance_leg=machine.stance_leg, t_stance=machine.t_stance,
             t_flight=machine.t_flight, f_com_des=f_com, f_leg_des=f_com - self.gravity_force,
-            foot_targets=np.vstack((first.foot, second.foot)), target_legs=(first.leg, second.leg),
+            foot_targets=np.array((first.foot, second.foot)), target_legs=(first.leg, second.leg),
             foot_refs=foot_refs, stance=stance, preview=(first, second))
         machine.advance()
         return out

@@ -1,14 +1,13 @@
 """One planned stance: vertical (8)-(17), the flight after it (5)-(7), horizontal (18)-(27)."""
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, NamedTuple
 
 import numpy as np
 
 from ..config import TemplateParams
 from .flight import time_to_touchdown, touchdown_height
-from .horizontal import CmpNodes, plan_horizontal
+from .horizontal import CmpNodes, focus_horizontal
 from .polynomials import acceleration_row, position_row, position_rows, velocity_row
 from .vertical import plan_vertical
 
@@ -16,12 +15,11 @@ TargetFn = Callable[[float, int], np.ndarray]
 """(absolute touch-down time [s], leg) -> desired CoM position (2,) [m] at that touch-down."""
 
 
-@dataclass(frozen=True)
-class StancePlan:
+class StancePlan(NamedTuple):
     """A planned stance of ``leg`` starting at absolute time ``t_start`` [s].
 
     ``coeffs`` (3, 6): x, y, z polynomials in t_s (2); ``foot`` (3,): mean CMP, the foot target
-    (Sec. III-E); ``cmp_rms`` (2,): RMS CMP deviation [m]; take-off state; ``flight_time`` T_f
+    (Sec. III-E); ``cmp_rms`` (x, y): RMS CMP deviation [m]; take-off state; ``flight_time`` T_f
     and ``dz_touchdown`` of the following flight; ``target_next`` (2,): the CoM position required
     at the next touch-down (18).
     """
@@ -31,7 +29,7 @@ class StancePlan:
     stance_time: float
     coeffs: np.ndarray
     foot: np.ndarray
-    cmp_rms: np.ndarray
+    cmp_rms: tuple[float, float]
     takeoff_pos: np.ndarray
     takeoff_vel: np.ndarray
     flight_time: float
@@ -93,11 +91,10 @@ def plan_stance(params: TemplateParams, nodes: CmpNodes, leg: int, t_start: floa
                                     params.z_floor + dz_td, g)  # (5), (6)
     next_leg = 1 - leg
     target = target_fn(t_start + T + flight_time, next_leg)
-    horizontal = plan_horizontal(pos_td[:2], vel_td[:2], target, flight_time, vertical.coeffs,
-                                 nodes, params.z_floor, g)
-    coeffs = np.concatenate((horizontal.coeffs, vertical.coeffs[None, :]))
-    takeoff_pos = coeffs @ nodes.end_pos_row
-    takeoff_vel = coeffs @ nodes.end_vel_row
-    foot = np.array([horizontal.cmp_mean[0], horizontal.cmp_mean[1], params.z_floor])
-    return StancePlan(leg, t_start, T, coeffs, foot, horizontal.cmp_rms, takeoff_pos,
-                      takeoff_vel, flight_time, dz_td, target)
+    (cx, cy), cmp_mean, cmp_rms = focus_horizontal(pos_td, vel_td, target, flight_time,
+                                                   vertical.coeffs, nodes, params.z_floor)
+    coeffs = np.array((cx, cy, vertical.coeffs))
+    takeoff = coeffs @ nodes.end_rows  # (3, 2): position and velocity at t_s = T_s
+    foot = np.array((cmp_mean[0], cmp_mean[1], params.z_floor))
+    return StancePlan(leg, t_start, T, coeffs, foot, tuple(cmp_rms), takeoff[:, 0],
+                      takeoff[:, 1], flight_time, dz_td, target)

@@ -110,3 +110,12 @@ def frame_indices(t: np.ndarray, fps: float) -> np.ndarray:
         return np.zeros(n_frames, dtype=int)
     nearer_left = (times - t[left]) <= (t[right] - times)
     return np.where(nearer_left, left, right).astype(int)
+
+
+def decimate(points: np.ndarray, t: np.ndarray, period: float) -> np.ndarray:
+    """Points of a per-tick array at least ``period`` [s] apart (plus the last one)."""
+    if len(t) < 2:
+        return points
+    step = max(int(round(period / max(float(np.median(np.diff(t))), 1e-9))), 1)
+    idx = np.r_[np.arange(0, len(t), step), len(t) - 1]
+    return points[np.unique(idx)]

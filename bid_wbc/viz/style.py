@@ -40,15 +40,15 @@ class Style:
     heading_length: float = 0.25
     heading_radius: float = 0.06
     grid_spacing: float = 1.0
-    ground_margin: float = 8.0      # ground extends this far beyond the run [m]
+    ground_margin: float = 20.0     # ground extends this far beyond the run [m]
     live_ground_half_extent: float = 60.0
 
 
 #: Camera position [m] relative to the followed point (the CoM's xy at ``look_height``), meshcat
 #: world coordinates.  Seen from the right side, a little ahead and above; the robot runs left to
 #: right on screen.  three.js' orbit controls always look at the origin of the view.
-DEFAULT_CAMERA = (1.0, -5.0, 1.2)
+DEFAULT_CAMERA = (1.4, -2.6, 0.6)
 #: Height [m] above the floor of the followed point (the view centre).
-DEFAULT_LOOK_HEIGHT = 0.8
+DEFAULT_LOOK_HEIGHT = 0.9
 #: Vertical field of view of meshcat's default camera [deg].
 CAMERA_FOV_DEG = 75.0

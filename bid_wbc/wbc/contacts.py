@@ -14,6 +14,7 @@ The force is the force the ground (through the leg) applies on the robot, world 
 """
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -63,7 +64,11 @@ class Contact:
         raise NotImplementedError
 
     def frames(self) -> tuple[str, ...]:
-        """Frames whose kinematics the state must compute."""
+        """Frames whose position and Jacobian the state must compute."""
+        return ()
+
+    def frames_with_derivatives(self) -> tuple[str, ...]:
+        """Frames whose velocity and drift Jdot v the state must compute too."""
         return ()
 
 
@@ -96,21 +101,28 @@ class LegContact(Contact):
     def compute(self, state, layout):
         if self._eq_vdot is None or self._eq_vdot.shape[1] != layout.nv:
             self._eq_vdot = np.zeros((2, layout.nv))
-        leg = state.frame_position(self.attachment) - self.foot
-        self.length = float(np.sqrt(leg @ leg))
-        if self.length > _MIN_LEG_LENGTH:
-            u = leg / self.length
+        attach, foot = state.frame_position(self.attachment), self.foot
+        leg_x, leg_y, leg_z = attach[0] - foot[0], attach[1] - foot[1], attach[2] - foot[2]
+        self.length = length = math.sqrt(leg_x * leg_x + leg_y * leg_y + leg_z * leg_z)
+        if length > _MIN_LEG_LENGTH:
+            u_x, u_y, u_z = leg_x / length, leg_y / length, leg_z / length
             self._in_upper[0] = self.max_force
         else:  # zero-length leg: no direction, no force
-            u = np.array([0.0, 0.0, 1.0])
+            u_x, u_y, u_z = 0.0, 0.0, 1.0
             self._in_upper[0] = 0.0
-        self.direction[:] = u
-        # orthonormal complement (e1, e2) of u: f . e1 = f . e2 = 0 keeps f along the leg
-        helper = np.array([1.0, 0.0, 0.0]) if abs(u[0]) < 0.8 else np.array([0.0, 1.0, 0.0])
-        e1 = np.cross(u, helper)
-        e1 /= np.sqrt(e1 @ e1)
-        self._eq_force[0] = e1
-        self._eq_force[1] = np.cross(u, e1)
+        u = self.direction
+        u[0], u[1], u[2] = u_x, u_y, u_z
+        # orthonormal complement (e1, e2) of u: f . e1 = f . e2 = 0 keeps f along the leg;
+        # e1 = u x e_x (or u x e_y when u is near e_x), e2 = u x e1
+        if abs(u_x) < 0.8:
+            a, b, c = 0.0, u_z, -u_y
+        else:
+            a, b, c = -u_z, 0.0, u_x
+        norm = math.sqrt(a * a + b * b + c * c)
+        a, b, c = a / norm, b / norm, c / norm
+        e = self._eq_force
+        e[0, 0], e[0, 1], e[0, 2] = a, b, c
+        e[1, 0], e[1, 1], e[1, 2] = u_y * c - u_z * b, u_z * a - u_x * c, u_x * b - u_y * a
         self._in_force[0] = u
         return ContactRows(state.frame_jacobian(self.attachment), self._eq_vdot, self._eq_force,
                            self._eq_rhs, layout.force_scale, self._in_force, self._in_lower,
@@ -120,14 +132,25 @@ class LegContact(Contact):
         """Projection (29) ``u u^T F_leg,des`` with the direction of the last compute() [N]."""
         return self.direction * (self.direction @ f_leg_des)
 
-    def fallback_force(self, f_leg_des: np.ndarray) -> np.ndarray:
-        """Force used when the QP fails: the projection (29) clipped to ``[0, max_force]`` along
-        the leg, and zero when the leg lies outside the friction pyramid [N]."""
+    def polish(self, force: np.ndarray) -> np.ndarray:
+        """The nearest force that meets this leg's constraints exactly: along u, in
+        ``[0, max_force]``, zero outside the friction pyramid [N].  Applied to the QP's solution,
+        it changes it by at most the solver tolerance."""
+        return self.fallback_force(force)[0]
+
+    def fallback_force(self, f_leg_des: np.ndarray) -> tuple[np.ndarray, set[str]]:
+        """Force used when the QP fails, and the groups that clipped it: the projection (29)
+        clipped to ``[0, max_force]`` along the leg, and zero when the leg lies outside the
+        friction pyramid [N]."""
         u = self.direction
-        if self.length <= _MIN_LEG_LENGTH or abs(u[0]) > self.mu * u[2] \
-                or abs(u[1]) > self.mu * u[2]:
-            return np.zeros(3)
-        return u * min(max(float(u @ f_leg_des), 0.0), self.max_force)
+        if abs(u[0]) > self.mu * u[2] or abs(u[1]) > self.mu * u[2]:
+            return np.zeros(3), {FRICTION}
+        push = float(u @ f_leg_des)
+        if push < 0.0:
+            return np.zeros(3), {UNILATERAL}
+        if push > self._in_upper[0]:
+            return u * self._in_upper[0], {FORCE_LIMIT}
+        return u * push, set()
 
 
 class PointContact(Contact):
@@ -147,12 +170,15 @@ class PointContact(Contact):
     def frames(self):
         return (self.frame,)
 
+    def frames_with_derivatives(self):
+        return (self.frame,)
+
     def compute(self, state, layout):
         jacobian = state.frame_jacobian(self.frame)
         return ContactRows(jacobian, jacobian, self._eq_force, -state.frame_drift(self.frame),
                            layout.accel_scale, self._in_force, self._in_lower, self._in_upper,
                            self._groups)
 
-    def fallback_force(self, f_leg_des: np.ndarray) -> np.ndarray:
+    def fallback_force(self, f_leg_des: np.ndarray) -> tuple[np.ndarray, set[str]]:
         """Force used when the QP fails: none [N]."""
-        return np.zeros(3)
+        return np.zeros(3), set()

@@ -15,7 +15,8 @@ warm-started from the previous result (DESIGN pitfall 10).
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Sequence
+import math
+from typing import NamedTuple, Sequence
 
 import numpy as np
 from proxsuite import proxqp
@@ -25,6 +26,10 @@ from .contacts import Contact
 from .layout import VariableLayout
 from .state import WbcState
 from .tasks import Task
+
+_WARM = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+_COLD = proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
+_SOLVED = proxqp.PROXQP_SOLVED
 
 
 class NoSolutionFound(BidError, RuntimeError):
@@ -177,10 +182,10 @@ def build_qp(state: WbcState, tasks: Sequence[Task], contacts: Sequence[Contact]
     return QpBuilder(layout, contacts, state, limits).build(state, tasks, contacts).copy()
 
 
-@dataclass(frozen=True, eq=False)
-class SolverOutput:
+class SolverOutput(NamedTuple):
     """Result of :meth:`QpSolver.solve`: normalised primal ``x``, duals ``y`` (equalities) and
-    ``z`` (inequalities, > 0 at an active upper bound, < 0 at an active lower bound)."""
+    ``z`` (inequalities, > 0 at an active upper bound, < 0 at an active lower bound).  The
+    arrays are copies."""
 
     x: np.ndarray
     y: np.ndarray
@@ -202,37 +207,59 @@ class QpSolver:
 
     def solve(self, problem: QpProblem) -> SolverOutput:
         """Solve ``problem``; never raises on a solver failure (see ``SolverOutput.solved``)."""
-        n, n_eq, n_in = problem.H.shape[0], problem.A.shape[0], problem.C.shape[0]
-        key = (n, n_eq, n_in)
-        A, b = (problem.A, problem.b) if n_eq else (None, None)
-        C, l, u = (problem.C, problem.l, problem.u) if n_in else (None, None, None)
+        H, A, C = problem.H, problem.A, problem.C
+        key = (H.shape[0], A.shape[0], C.shape[0])
+        b = problem.b
+        l, u = problem.l, problem.u
+        if not key[1]:
+            A = b = None
+        if not key[2]:
+            C = l = u = None
         qp = self._solvers.get(key)
+        warm = qp is not None and key not in self._cold
         if qp is None:
-            qp = proxqp.dense.QP(n, n_eq, n_in)
+            qp = proxqp.dense.QP(*key)
             qp.settings.eps_abs = self.eps_abs
             qp.settings.eps_rel = 0.0
             qp.settings.max_iter = self.max_iter
             qp.settings.verbose = False
-            qp.init(problem.H, problem.g, A, b, C, l, u, compute_preconditioner=True)
-            qp.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            # set before init: switching to it after init, before a first solve, segfaults
+            qp.settings.initial_guess = _WARM
+            qp.init(H, problem.g, A, b, C, l, u, compute_preconditioner=True)
             self._solvers[key] = qp
             self.n_init += 1
+            qp.solve()
         else:
-            if key in self._cold:
-                qp.settings.initial_guess = proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
-            qp.update(problem.H, problem.g, A, b, C, l, u, update_preconditioner=False)
-        qp.solve()
-        if key in self._cold:
-            qp.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-            self._cold.discard(key)
+            # keep the preconditioner of init (DESIGN pitfall 10)
+            qp.update(H, problem.g, A, b, C, l, u, False)
+            if warm:
+                qp.solve()
+            else:
+                self._cold_solve(qp)
         results = qp.results
-        status = results.info.status
+        info = results.info
+        iterations = info.iter
+        if warm and info.status != _SOLVED:
+            # a warm start can mislead ProxQP at degenerate vertices (e.g. a zero leg force held
+            # by friction and unilaterality at once: false PRIMAL_INFEASIBLE); retry cold once
+            self._cold_solve(qp)
+            results = qp.results
+            info = results.info
+            iterations += info.iter
         x = np.array(results.x)
-        solved = status == proxqp.PROXQP_SOLVED and bool(np.all(np.isfinite(x)))
-        if not solved:
+        solved = info.status == _SOLVED and math.isfinite(x @ x)
+        if solved:
+            self._cold.discard(key)
+        else:
             self._cold.add(key)  # a failed result is no warm start for the next tick
-        return SolverOutput(x, np.array(results.y), np.array(results.z), solved, status.name,
-                            int(results.info.iter))
+        return SolverOutput(x, np.array(results.y), np.array(results.z), solved,
+                            info.status.name, iterations)
+
+    @staticmethod
+    def _cold_solve(qp) -> None:
+        qp.settings.initial_guess = _COLD
+        qp.solve()
+        qp.settings.initial_guess = _WARM
 
     def active_groups(self, problem: QpProblem, z: np.ndarray, tol: float = 1e-7) -> set[str]:
         """Names of the inequality groups with a non-zero multiplier (binding constraints)."""

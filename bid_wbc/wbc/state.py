@@ -6,11 +6,14 @@
 * ``nonLinearEffects`` -> h(q, v) = C(q, v) v + g(q) [N, N m],
 * ``computeCentroidalMapTimeVariation`` -> centroidal map A_g(q) and its time variation
   dA_g(q, v) (rows: linear [N s], angular [N m s]), and the CoM position,
-* for the registered frames only: ``forwardKinematics(q, v, 0)``, ``computeJointJacobians``,
-  ``updateFramePlacements`` -> frame position, LOCAL_WORLD_ALIGNED Jacobian, velocity and the
-  classical-acceleration drift Jdot v (the frame acceleration at v_dot = 0).
+* for the registered frames only: ``computeJointJacobians``, ``updateFramePlacements`` -> frame
+  position and LOCAL_WORLD_ALIGNED Jacobian; for frames registered with ``derivatives=True``
+  also ``forwardKinematics(q, v, 0)`` -> frame velocity and the classical-acceleration drift
+  Jdot v (the frame acceleration at v_dot = 0).
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pinocchio as pin
@@ -53,16 +56,22 @@ class WbcState:
         self._velocity: dict[str, np.ndarray] = {}
         self._drift: dict[str, np.ndarray] = {}
         self._triu = np.triu_indices(nv, 1)
+        self._lower = (self._triu[1], self._triu[0])
+        self._derivatives: set[str] = set()
+        self._square, self._wide = (nv, nv), (6, nv)
         self.updated = False
 
-    def register_frame(self, name: str) -> None:
-        """Ask for the kinematics of frame ``name`` at every :meth:`update`."""
+    def register_frame(self, name: str, derivatives: bool = False) -> None:
+        """Ask for the position and Jacobian of frame ``name`` at every :meth:`update`, and for
+        its velocity and drift Jdot v too when ``derivatives`` is True."""
         if name not in self._frames:
             self._frames[name] = self.robot.frame_id(name)
             self._jacobian[name] = np.zeros((3, self.model.nv))
             self._position[name] = np.zeros(3)
             self._velocity[name] = np.zeros(3)
             self._drift[name] = np.zeros(3)
+        if derivatives:
+            self._derivatives.add(name)
 
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
         """Run Pinocchio once for the tick's ``q`` and ``v`` (see the module docstring)."""
@@ -72,29 +81,32 @@ class WbcState:
         if q.shape != (model.nq,) or v.shape != (model.nv,):
             raise BidError(f"state: q has shape {q.shape}, v {v.shape}; robot "
                            f"{self.robot.name!r} needs ({model.nq},) and ({model.nv},)")
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+        if not math.isfinite(q @ q + v @ v):  # NaN and inf propagate into the sum
             raise BidError(f"state: q = {q}, v = {v} are not finite")
         self.q[:] = q
         self.v[:] = v
-        mass = pin.crba(model, data, q)
+        mass = pin.crba(model, data, q).reshape(self._square)  # eigenpy squeezes nv = 1
         self.mass_matrix[:] = mass
-        lower = self._triu[::-1]
-        self.mass_matrix[lower] = mass[self._triu]  # crba fills the upper triangle
+        if model.nv > 1:  # crba fills the upper triangle
+            self.mass_matrix[self._lower] = mass[self._triu]
         self.nonlinear[:] = pin.nonLinearEffects(model, data, q, v)
         pin.computeCentroidalMapTimeVariation(model, data, q, v)
-        self.centroidal_map[:] = data.Ag
-        self.centroidal_drift[:] = data.dAg @ v
+        self.centroidal_map[:] = data.Ag.reshape(self._wide)
+        np.dot(data.dAg.reshape(self._wide), v, out=self.centroidal_drift)
         self.com[:] = data.com[0]
         if self._frames:
-            pin.forwardKinematics(model, data, q, v, self._zero_acc)
+            if self._derivatives:
+                pin.forwardKinematics(model, data, q, v, self._zero_acc)
             pin.computeJointJacobians(model, data, q)
             pin.updateFramePlacements(model, data)
             for name, frame_id in self._frames.items():
-                self._jacobian[name][:] = pin.getFrameJacobian(model, data, frame_id, _LWA)[:3]
+                self._jacobian[name][:] = pin.getFrameJacobian(model, data, frame_id, _LWA).reshape(self._wide)[:3]
                 self._position[name][:] = data.oMf[frame_id].translation
-                self._velocity[name][:] = pin.getFrameVelocity(model, data, frame_id, _LWA).linear
-                self._drift[name][:] = pin.getFrameClassicalAcceleration(model, data, frame_id,
-                                                                         _LWA).linear
+                if name in self._derivatives:
+                    self._velocity[name][:] = pin.getFrameVelocity(model, data, frame_id,
+                                                                   _LWA).linear
+                    self._drift[name][:] = pin.getFrameClassicalAcceleration(
+                        model, data, frame_id, _LWA).linear
         self.updated = True
 
     # ------------------------------------------------------------------ frame access
@@ -107,9 +119,10 @@ class WbcState:
         return self._jacobian[name]
 
     def frame_velocity(self, name: str) -> np.ndarray:
-        """World linear velocity of a registered frame [m/s]."""
+        """World linear velocity of a frame registered with ``derivatives=True`` [m/s]."""
         return self._velocity[name]
 
     def frame_drift(self, name: str) -> np.ndarray:
-        """Classical acceleration of a registered frame at v_dot = 0, i.e. Jdot v [m/s^2]."""
+        """Classical acceleration at v_dot = 0, i.e. Jdot v [m/s^2], of a frame registered with
+        ``derivatives=True``."""
         return self._drift[name]

@@ -1,0 +1,241 @@
+"""The ``bid-wbc`` command line: ``run``, ``view``, ``bench`` and ``reproduce``.
+
+User errors (bad options, bad files, bad values) print one line ``bid-wbc: error: ...`` and
+exit with status 2; a run whose robot falls exits with status 1 after its summary.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+from .errors import BidError, ConfigError
+
+
+class UsageError(Exception):
+    """A command-line usage error (one line, exit 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, no usage dump
+        raise UsageError(message)
+
+
+def _floats(text: str, count: int, option: str) -> list[float]:
+    parts = text.split(",")
+    if len(parts) != count:
+        raise UsageError(f"{option} = {text!r}: expected {count} comma-separated numbers")
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        raise UsageError(f"{option} = {text!r}: expected {count} comma-separated numbers") from None
+    if not all(math.isfinite(v) for v in values):
+        raise UsageError(f"{option} = {text!r}: values must be finite")
+    return values
+
+
+def parse_push(text: str):
+    """``FX,FY,FZ@T0:T1`` -> ForceWindow (force [N] from T0 to T1 [s])."""
+    from .sim import ForceWindow
+
+    if "@" not in text or ":" not in text.split("@", 1)[1]:
+        raise UsageError(f"--push = {text!r}: expected FX,FY,FZ@T0:T1 (newtons, seconds)")
+    force_text, window = text.split("@", 1)
+    force = _floats(force_text, 3, "--push force")
+    start, end = _floats(window.replace(":", ","), 2, "--push window")
+    if start < 0 or end <= start:
+        raise UsageError(f"--push = {text!r}: window needs 0 <= T0 < T1")
+    return ForceWindow(tuple(force), start, end)
+
+
+def _positive(option: str):
+    def convert(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise UsageError(f"{option} = {text!r}: expected a number") from None
+        if not (math.isfinite(value) and value > 0):
+            raise UsageError(f"{option} = {text!r}: must be a finite number > 0")
+        return value
+    return convert
+
+
+def _finite(option: str):
+    def convert(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise UsageError(f"{option} = {text!r}: expected a number") from None
+        if not math.isfinite(value):
+            raise UsageError(f"{option} = {text!r}: must be finite")
+        return value
+    return convert
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="bid-wbc", description="BID running: template + whole-body QP + simulation")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
+
+    run = sub.add_parser("run", help="run the closed loop and print a summary")
+    run.add_argument("--controller", default="paper", help="controller name or TOML path [paper]")
+    run.add_argument("--scenario", help="scenario name or TOML path [default]")
+    run.add_argument("--duration", type=_positive("--duration"), help="override the duration [s]")
+    run.add_argument("--dt", type=_positive("--dt"), help="control period [s] (default 0.001)")
+    run.add_argument("--speed", help="constant joystick velocity VX,VY [m/s], heading frame")
+    run.add_argument("--yaw-rate", type=_finite("--yaw-rate"), help="constant yaw rate [rad/s]")
+    run.add_argument("--push", action="append", default=[], metavar="FX,FY,FZ@T0:T1",
+                     help="constant force [N] from T0 to T1 [s]; repeatable")
+    run.add_argument("--no-projection", action="store_true",
+                     help="apply the template's leg force directly (no (29), no QP)")
+    run.add_argument("--no-qp", action="store_true", help="use the projection (29) instead of the QP")
+    run.add_argument("--robot", default="point_mass_biped", help="robot for the QP [point_mass_biped]")
+    run.add_argument("--max-leg-length", type=_positive("--max-leg-length"),
+                     help="simulator leg-length limit [m] (default: none)")
+    run.add_argument("--out", help="write DIR/log.npz and DIR/summary.json")
+    run.add_argument("--view", action="store_true", help="stream the run into Meshcat in real time")
+    run.add_argument("--html", help="write a self-contained HTML animation of the run")
+    run.add_argument("--json", action="store_true", help="print the summary as JSON")
+
+    view = sub.add_parser("view", help="replay a saved log in Meshcat")
+    view.add_argument("log", help="path to log.npz")
+    view.add_argument("--html", help="write a self-contained HTML animation instead of serving")
+    view.add_argument("--mass", type=_positive("--mass"), default=50.0,
+                      help="robot mass for force-arrow scaling [kg]")
+
+    bench = sub.add_parser("bench", help="measure planner, QP and loop speed")
+    bench.add_argument("--json", action="store_true", help="print the results as JSON")
+    bench.add_argument("--quick", action="store_true", help="fewer samples (for tests)")
+
+    rep = sub.add_parser("reproduce", help="regenerate the paper's figures and table")
+    rep.add_argument("--out", required=True, help="output folder")
+    rep.add_argument("--quick", action="store_true", help="short runs, coarse bisection")
+    return parser
+
+
+def _scenario_from_args(args):
+    from .scenario import JoystickSchedule, load_scenario
+
+    scenario = load_scenario(args.scenario or "default")
+    changes = {}
+    if args.speed is not None or args.yaw_rate is not None:
+        vx, vy = _floats(args.speed, 2, "--speed") if args.speed is not None else (0.0, 0.0)
+        changes["joystick"] = JoystickSchedule.constant(vx, vy, args.yaw_rate or 0.0)
+        if args.scenario is None:
+            changes["pushes"] = ()
+            changes["name"] = "constant"
+    if args.duration is not None:
+        changes["duration"] = args.duration
+    if args.dt is not None:
+        changes["dt"] = args.dt
+    pushes = [parse_push(p) for p in args.push]
+    if pushes:
+        changes["pushes"] = tuple(changes.get("pushes", scenario.pushes)) + tuple(pushes)
+    return scenario.with_overrides(**changes) if changes else scenario
+
+
+def cmd_run(args) -> int:
+    from .config import load_controller
+    from .run import RunOptions, simulate
+
+    controller = load_controller(args.controller)
+    scenario = _scenario_from_args(args)
+    tracker = "direct" if args.no_projection else ("projection" if args.no_qp else "qp")
+    options = RunOptions(tracker=tracker, robot=args.robot, max_leg_length=args.max_leg_length,
+                         record_plan=bool(args.view or args.html))
+    on_tick = None
+    if args.view:
+        from .viz import LiveView, start_server
+
+        vis, url = start_server()
+        print(f"Meshcat viewer: {url}", flush=True)
+        on_tick = LiveView(vis, mass=controller.template.mass, dt=scenario.dt).on_tick
+    started = time.perf_counter()
+    result = simulate(controller, scenario, options, on_tick=on_tick)
+    wall = time.perf_counter() - started
+    summary = result.summary
+    summary["wall_time_s"] = wall
+    if args.out:
+        result.save(args.out)
+    if args.html:
+        from .viz import write_html
+
+        write_html(result.log, args.html, mass=controller.template.mass)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(f"{summary['status']}: {summary['scenario']} with {summary['controller']} "
+              f"({tracker}), {summary['duration']:.2f} s in {summary['ticks']} ticks, "
+              f"{summary['steps']} steps, mean speed {summary['mean_speed']:.2f} m/s, "
+              f"max leg force {summary['max_leg_force']:.0f} N"
+              + (f" -- {summary['reason']}" if summary["reason"] else ""))
+        print(f"computed at {summary['ticks'] / wall:,.0f} ticks/s"
+              + (f"; wrote {args.out}/log.npz and summary.json" if args.out else "")
+              + (f"; wrote {args.html}" if args.html else ""))
+    return 0 if summary["status"] == "ok" else 1
+
+
+def cmd_view(args) -> int:
+    from .log import load_log
+
+    path = Path(args.log)
+    if not path.is_file():
+        raise ConfigError("log", str(path), "no such file")
+    try:
+        log = load_log(path)
+    except (OSError, ValueError) as exc:
+        raise ConfigError("log", str(path), f"not a log.npz ({exc})") from None
+    from .viz import replay, start_server, write_html
+
+    if args.html:
+        write_html(log, args.html, mass=args.mass)
+        print(f"wrote {args.html}")
+        return 0
+    vis, url = start_server()
+    print(f"Meshcat viewer: {url}", flush=True)
+    replay(log, vis, mass=args.mass)
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from .bench import run_benchmarks
+
+    results = run_benchmarks(quick=args.quick)
+    if args.json:
+        print(json.dumps(results, indent=2))
+    else:
+        for key, value in results.items():
+            print(f"{key:>24}: {value:,.1f}" if isinstance(value, float) else f"{key:>24}: {value}")
+    return 0
+
+
+def cmd_reproduce(args) -> int:
+    from .reproduce import reproduce
+
+    reproduce(args.out, quick=args.quick)
+    return 0
+
+
+COMMANDS = {"run": cmd_run, "view": cmd_view, "bench": cmd_bench, "reproduce": cmd_reproduce}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help()
+            return 2
+        return COMMANDS[args.command](args)
+    except (UsageError, BidError) as exc:
+        print(f"bid-wbc: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("bid-wbc: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,36 @@
+"""Meshcat views of the running robot: live, replayed, or as a static HTML recording.
+
+Public API (the CLI calls these):
+
+* :func:`start_server` -> ``(vis, url)``: loopback-only Meshcat server; :func:`stop_server`.
+* :class:`LiveView` ``(vis, mass, dt, realtime=True)`` with ``on_tick(row)``.
+* :func:`replay` ``(log, vis, mass, realtime=True)`` for ``bid-wbc view LOG.npz``.
+* :func:`write_html` ``(log, path, mass, fps=30) -> Path``: self-contained HTML animation.
+* :func:`load_log` ``(path) -> dict``; :func:`log_row` ``(log, k) -> dict``.
+* :class:`Scene` (``setup``, ``update(row, frame=None)``), :class:`UrdfRobot` (URDF robots).
+"""
+from .camera import set_camera_position
+from .live import LiveView
+from .logio import LogFormatError, frame_indices, load_log, log_row, validate_log
+from .recording import record, write_html
+from .replay import replay
+from .scene import NodeState, Scene
+from .server import ViewerServerError, start_server, stop_server
+from .style import DEFAULT_CAMERA, DEFAULT_LOOK_HEIGHT, Style
+from .window import RecordingWindow
+
+
+def __getattr__(name):
+    # pinocchio is imported only when a URDF robot is wanted
+    if name == "UrdfRobot":
+        from .urdf import UrdfRobot
+        return UrdfRobot
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+__all__ = [
+    "DEFAULT_CAMERA", "DEFAULT_LOOK_HEIGHT", "LiveView", "LogFormatError", "NodeState",
+    "RecordingWindow", "Scene", "Style", "UrdfRobot", "ViewerServerError", "frame_indices",
+    "load_log", "log_row", "record", "replay", "set_camera_position", "start_server",
+    "stop_server", "validate_log", "write_html",
+]

@@ -1,0 +1,36 @@
+"""Replay a recorded log in a (live) Meshcat viewer, at real-time speed by default."""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .logio import decimate, frame_indices, log_row, validate_log
+from .scene import Scene, log_bounds
+
+
+def replay(log: dict, vis, mass: float, realtime: bool = True, *, fps: float = 30.0,
+           speed: float = 1.0, clock=time.perf_counter, sleep=time.sleep, **scene_kwargs) -> int:
+    """Draw ``log`` frame by frame (``fps`` frames per second of log time); return the frame count.
+
+    realtime:
+        Pace the frames at ``speed`` x wall-clock time (False: as fast as possible).
+    scene_kwargs:
+        Passed to :class:`~bid_wbc.viz.scene.Scene` (gravity, style, camera, follow, ...).
+    """
+    validate_log(log)
+    if not (speed > 0):
+        raise ValueError(f"speed = {speed!r}: a positive playback speed factor")
+    scene = Scene(vis, mass, **scene_kwargs)
+    t = np.asarray(log["t"], dtype=float)
+    scene.setup(bounds=log_bounds(log, scene.style.ground_margin),
+                nominal_path=decimate(np.asarray(log["joystick_pos"]), t, 0.05))
+    indices = frame_indices(t, fps)
+    wall0 = clock()
+    for i, k in enumerate(indices):
+        if realtime:
+            ahead = (t[k] - t[0]) / speed - (clock() - wall0)
+            if ahead > 0:
+                sleep(ahead)
+        scene.update(log_row(log, int(k)))
+    return len(indices)
