@@ -151,7 +151,8 @@ def cmd_run(args) -> int:
 
         vis, url = start_server()
         print(f"Meshcat viewer: {url}", flush=True)
-        on_tick = LiveView(vis, mass=controller.template.mass, dt=scenario.dt).on_tick
+        print("waiting for a browser to open the viewer...", flush=True)
+        on_tick = LiveView(vis, mass=controller.template.mass, dt=scenario.dt, wait=True).on_tick
     started = time.perf_counter()
     result = simulate(controller, scenario, options, on_tick=on_tick)
     wall = time.perf_counter() - started
@@ -194,9 +195,14 @@ def cmd_view(args) -> int:
         print(f"wrote {args.html}")
         return 0
     vis, url = start_server()
-    print(f"Meshcat viewer: {url}", flush=True)
-    replay(log, vis, mass=args.mass)
-    return 0
+    print(f"Meshcat viewer: {url} (waiting for a browser; Ctrl-C ends)", flush=True)
+    replay(log, vis, mass=args.mass, wait=True)
+    print("replay done; the viewer stays up until Ctrl-C", flush=True)
+    try:
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        return 0
 
 
 def cmd_bench(args) -> int:

@@ -29,6 +29,7 @@ LOG_FIELDS: dict[str, tuple[tuple[int, ...], type, str]] = {
     "t_stance": ((), float, "time in stance t_s [s]"),
     "qp_status": ((), np.int8, "whole-body QP status (bid_wbc.wbc.QpStatus; 0 = not run)"),
     "qp_iterations": ((), np.int32, "QP solver iterations"),
+    "qp_active": ((), np.int8, "binding QP inequalities: 1 unilateral, 2 friction, 4 force limit, 8 torque limit"),
     "f_contact": ((3,), float, "contact force from the tracker (QP or projection) [N]"),
 }
 

@@ -4,7 +4,7 @@ One loader for every robot: the paper's point mass (URDF with a translation-only
 free-flyer URDF humanoids.  ``robot.toml`` holds::
 
     urdf = "robot.urdf"                 # relative to robot.toml
-    root_joint = "translation"          # "translation" | "free_flyer" | "fixed"
+    root_joint = "translation"          # "translation" | "free_flyer" (default) | "fixed"
     [contact]
     model = "massless_leg_point_foot"   # | "rigid_point_foot"
     foot_frames = { left = "left_foot", right = "right_foot" }

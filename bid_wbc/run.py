@@ -79,7 +79,7 @@ def make_tracker(controller: ControllerConfig, options: RunOptions):
     robot = load_robot(options.robot)
     settings = WbcSettings.from_table(controller.wbc, str(controller.path) if controller.path else None)
     if options.strict_qp:
-        settings = settings.with_strict(True) if hasattr(settings, "with_strict") else settings
+        settings = settings.with_strict(True)
     return WbcTracker(robot, settings, params.mass, params.gravity)
 
 
@@ -168,6 +168,7 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
         a["t_stance"][k] = out.t_stance
         a["qp_status"][k] = tracked.qp_status
         a["qp_iterations"][k] = tracked.qp_iterations
+        a["qp_active"][k] = tracked.qp_active
         a["f_contact"][k] = f_leg
         if plan_points:
             a["com_plan"][k] = planned_path(out, t, robot.com_pos, robot.com_vel, params.gravity,
@@ -197,6 +198,7 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
         "distance": float(np.linalg.norm(log["com_pos"][-1, :2] - log["com_pos"][0, :2])) if ticks else 0.0,
         "max_leg_force": float(np.linalg.norm(log["f_leg"], axis=1).max()) if ticks else 0.0,
         "max_leg_length": max_leg,
+        "qp_fallbacks": int(np.count_nonzero(log["qp_status"] == 2)),
         "controller": controller.name,
         "scenario": scenario.name,
         "options": asdict(options),

@@ -17,12 +17,18 @@ import numpy as np
 _ZERO3 = np.zeros(3)
 
 
+# bits of ``qp_active``: which inequality groups of the QP bind at its solution
+ACTIVE_UNILATERAL, ACTIVE_FRICTION, ACTIVE_FORCE_LIMIT, ACTIVE_TORQUE_LIMIT = 1, 2, 4, 8
+
+
 class TrackResult(NamedTuple):
-    """Leg force applied on the CoM (3,) [N], QP status code and iteration count (0 without QP)."""
+    """Leg force applied on the CoM (3,) [N], QP status code, iteration count and the bitmask of
+    binding inequality groups (all 0 without the QP)."""
 
     f_leg: np.ndarray
     qp_status: int = 0
     qp_iterations: int = 0
+    qp_active: int = 0
 
 
 def project_on_leg(f_leg_des: np.ndarray, com_pos: np.ndarray, foot: np.ndarray) -> np.ndarray:
@@ -71,9 +77,13 @@ class WbcTracker:
         self.weight = np.array([0.0, 0.0, -mass * gravity])
 
     def track(self, com_pos, com_vel, stance_foot, f_leg_des) -> TrackResult:
-        q, v = self.robot.configuration_from_com(com_pos, com_vel)
+        q, v = self.robot.state_from_com(com_pos, com_vel)
         result = self.controller.step(q, v, stance_foot, f_leg_des + self.weight)
-        return TrackResult(result.f_contact, int(result.status), int(result.iterations))
+        active = (ACTIVE_UNILATERAL * result.unilateral_active
+                  | ACTIVE_FRICTION * result.friction_active
+                  | ACTIVE_FORCE_LIMIT * result.force_limit_active
+                  | ACTIVE_TORQUE_LIMIT * result.torque_limit_active)
+        return TrackResult(result.f_contact, int(result.status), int(result.iterations), int(active))
 
 
 def leg_length(com_pos: np.ndarray, foot: np.ndarray) -> float:

@@ -135,3 +135,33 @@ def test_robust_to_large_constant_forces(tracker, force):
     assert sum(1 for s, _ in stance_after if run.log["t"][s] > 8.5) >= 2  # still stepping after
     if force[1]:
         assert run.summary["max_leg_length"] > 10.0  # legs become tens of metres long
+
+
+def test_swing_feet_lift_and_land_on_time():
+    """Swing splines: the foot leaves the floor, rises about the lift height and is back on the
+    floor, at the target, at the touch-down."""
+    log = cached_run("projection", 8.0).log
+    lift = 0.15
+    stances = phase_intervals(log["phase"], 1)
+    for (s0, s1), (n0, _) in zip(stances[1:], stances[2:]):
+        leg = log["stance_leg"][n0]
+        swing = log["foot_pos"][s0:n0, leg]  # the other leg's stance and the flights around it
+        heights = swing[:, 2]
+        assert abs(heights.max() - lift) < 0.01
+        assert heights.min() >= -1e-12
+        assert log["foot_pos"][n0, leg, 2] == 0.0
+        # continuous: no jumps above the speed of a swing foot at 1 kHz
+        assert np.max(np.linalg.norm(np.diff(swing, axis=0), axis=1)) < 0.05
+
+
+def test_other_control_periods_run():
+    from bid_wbc.run import simulate, RunOptions
+    from bid_wbc.scenario import JoystickSchedule, Scenario
+
+    scenario = Scenario(duration=4.0, dt=0.002, joystick=JoystickSchedule.constant(1.0, 0.0, 0.0))
+    run = simulate("paper", scenario, RunOptions(tracker="projection"))
+    assert run.summary["status"] == "ok" and run.summary["ticks"] == 2000
+    stances = [s for s in phase_intervals(run.log["phase"], 1) if s.stop < 2000]
+    assert all(stop - start == 75 for start, stop in stances)
+    apexes = flight_apexes(run.log, G)
+    assert np.max(np.abs(apexes[2:] - 1.1)) < 1e-3

@@ -7,7 +7,7 @@ import pytest
 
 from bid_wbc.errors import BidError, ConfigError
 from bid_wbc.robot import load_robot
-from bid_wbc.wbc import (NoSolutionFound, QpProblem, QpStatus, VariableLayout, WbcSettings,
+from bid_wbc.wbc import (FramePositionTask, NoSolutionFound, QpProblem, QpStatus, VariableLayout, WbcSettings,
                          WbcState, WholeBodyController, build_qp)
 
 MASS, G = 50.0, 9.81
@@ -45,6 +45,16 @@ def test_settings_defaults_and_validation():
         with pytest.raises(ConfigError) as info:
             WbcSettings.from_table(table, "ctl.toml")
         assert field in str(info.value), table
+
+
+def test_documented_wbc_table_is_the_defaults():
+    import bid_wbc.wbc.settings as module
+    from bid_wbc.tomlio import tomllib
+
+    snippet = module.__doc__[module.__doc__.index("\n    [wbc]"):]
+    table = tomllib.loads(snippet)["wbc"]
+    assert WbcSettings.from_table(table, "doc") == WbcSettings()
+    assert WbcSettings().with_strict().strict
 
 
 # --------------------------------------------------------------------------- projection (29)
@@ -303,6 +313,59 @@ def test_multibody_rigid_contact_satisfies_dynamics_and_keeps_the_foot_still(tmp
     assert abs(result.f_contact[0]) <= result.f_contact[2] + 1e-6
 
 
+def test_swing_foot_task_residual_matches_finite_differences(tmp_path):
+    robot = write_rigid_robot(tmp_path, POGO_URDF, "free_flyer", "foot")
+    model, data = robot.model, robot.new_data()
+    rng = np.random.default_rng(4)
+    q = pin.integrate(model, pin.neutral(model), 0.2 * rng.normal(size=model.nv))
+    v = rng.normal(size=model.nv)
+    v_dot = rng.normal(size=model.nv)
+    state = WbcState(robot)
+    state.register_frame("foot", derivatives=True)
+    state.update(q, v)
+    task = FramePositionTask("foot", 1.0, kp=100.0, kd=20.0)
+    target = (np.array([0.1, 0.0, 0.05]), np.array([0.0, 0.2, 0.0]), np.array([0.0, 0.0, 1.0]))
+    task.set_reference(*target)
+    layout = VariableLayout(model.nv, (), robot.n_actuated, G, 42.0 * G, 42.0 * G)
+    A, b = task.compute(state, layout)
+    x = np.zeros(layout.n)
+    x[layout.vdot] = v_dot
+    foot = model.getFrameId("foot")
+
+    def foot_kinematics(q_, v_):
+        pin.forwardKinematics(model, data, q_, v_)
+        pin.updateFramePlacements(model, data)
+        return (data.oMf[foot].translation.copy(),
+                pin.getFrameVelocity(model, data, foot, pin.LOCAL_WORLD_ALIGNED).linear.copy())
+
+    position, velocity = foot_kinematics(q, v)
+    dt = 1e-6
+    _, velocity_next = foot_kinematics(pin.integrate(model, q, v * dt), v + v_dot * dt)
+    acceleration = (velocity_next - velocity) / dt
+    desired = target[2] + 100.0 * (target[0] - position) + 20.0 * (target[1] - velocity)
+    np.testing.assert_allclose(A @ x - b, acceleration - desired, atol=1e-4)
+
+
+def test_multibody_flight_solves_the_qp_with_torques_only(tmp_path):
+    robot = write_rigid_robot(tmp_path, POGO_URDF, "free_flyer", "foot")
+    wbc = WholeBodyController(robot)
+    model, data = robot.model, robot.new_data()
+    q = pin.neutral(model)
+    q[2] = 1.5
+    v = np.zeros(model.nv)
+    v[6] = 0.3
+    targets = {"left": (np.array([0.0, 0.0, 0.3]), np.zeros(3), np.zeros(3))}
+    result = wbc.step(q, v, None, 42.0 * GRAVITY, swing_targets=targets)
+    assert result.status == QpStatus.SOLVED and not np.any(result.f_contact)
+    generalized = np.zeros(model.nv)
+    generalized[6:] = result.tau
+    np.testing.assert_allclose(pin.rnea(model, data, q, v, result.v_dot), generalized, atol=1e-5)
+    # no contact: the CoM falls freely whatever the torques
+    pin.computeCentroidalMapTimeVariation(model, data, q, v)
+    com_acceleration = (data.Ag[:3] @ result.v_dot + data.dAg[:3] @ v) / 42.0
+    np.testing.assert_allclose(com_acceleration, GRAVITY, atol=1e-6)
+
+
 # --------------------------------------------------------------------------- robustness
 def test_outputs_stay_finite_over_odd_inputs(robot):
     wbc = WholeBodyController(robot)
@@ -324,3 +387,12 @@ def test_outputs_stay_finite_over_odd_inputs(robot):
         wbc.step(np.array([0.0, 0.0, np.nan]), np.zeros(3), np.zeros(3), np.zeros(3))
     with pytest.raises(BidError):
         wbc.step(np.zeros(3), np.zeros(3), np.zeros(3), [1.0, 2.0])
+
+
+def test_benchmark_sequence_is_solved_without_reinitialising():
+    from bid_wbc.wbc.benchmark import bench_qp, stance_sequence
+
+    forces = np.array([f for *_, f, _ in stance_sequence(150)]) - MASS * GRAVITY
+    assert 1990.0 < forces[:, 2].max() <= 2000.0 and 290.0 < np.abs(forces[:, 0]).max() <= 300.0
+    figures = bench_qp(320)  # timings are not asserted (benchmarks/bench_qp.py reports them)
+    assert figures["solved_fraction"] == 1.0 and figures["n_init"] == 1

@@ -33,25 +33,34 @@ def find_chromium() -> str | None:
     return None
 
 
-def screenshot(html_path, png_path, *, time: float | None = None, size=(1024, 768),
+def screenshot(page, png_path, *, time: float | None = None, size=(1024, 768),
                budget_ms: int = 5000, chromium: str | None = None, timeout: float = 60.0) -> Path:
-    """Render ``html_path`` headless and write a PNG of ``size`` (width, height) pixels.
+    """Render ``page`` headless and write a PNG of ``size`` (width, height) pixels.
 
+    page:
+        An HTML file (e.g. from :func:`~bid_wbc.viz.recording.write_html`) or an
+        ``http://127.0.0.1:...`` URL (a live viewer from :func:`~bid_wbc.viz.server.start_server`).
     time:
-        Show the recording paused at this time [s] (``#t=`` of :mod:`bid_wbc.viz.recording`).
+        Show a recording paused at this time [s] (``#t=`` of :mod:`bid_wbc.viz.recording`).
     budget_ms:
         Virtual time the page gets before the shot (loading + first frames).
     """
     chromium = chromium or find_chromium()
     if chromium is None:
         raise BrowserError("no Chromium found: install it (apt-get install -y chromium) or set $CHROMIUM")
-    html_path, png_path = Path(html_path).resolve(), Path(png_path).resolve()
-    if not html_path.is_file():
-        raise BrowserError(f"html_path = {str(html_path)!r}: no such file")
+    if isinstance(page, str) and page.startswith(("http://127.0.0.1", "http://localhost")):
+        url = page
+    else:
+        html_path = Path(page).resolve()
+        if not html_path.is_file():
+            raise BrowserError(f"page = {str(html_path)!r}: no such file (or a loopback http:// URL)")
+        url = html_path.as_uri()
+    if time is not None:
+        url += f"#t={float(time):.6f}"
+    png_path = Path(png_path).resolve()
     png_path.parent.mkdir(parents=True, exist_ok=True)
     if png_path.exists():
         png_path.unlink()
-    url = html_path.as_uri() + ("" if time is None else f"#t={float(time):.6f}")
     with tempfile.TemporaryDirectory(prefix="bid-wbc-chromium-") as profile:
         args = [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
                 "--no-first-run", "--disable-background-networking", "--disable-component-update",

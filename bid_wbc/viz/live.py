@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 
+from ..errors import ConfigError
 from .scene import Scene
 
 _PATH_SAMPLE_PERIOD = 0.05   # [s] between stored points of the nominal path
@@ -29,19 +30,22 @@ class LiveView:
         Sleep so that simulated time advances no faster than wall-clock time.
     fps:
         Maximum redraw rate [1/s] (simulated time when ``realtime``, wall-clock time otherwise).
+    wait:
+        At the first tick, draw it and block until a browser has connected (``vis.wait()``).
     scene_kwargs:
         Passed to :class:`~bid_wbc.viz.scene.Scene` (gravity, style, camera, follow, ...).
     """
 
     def __init__(self, vis, mass: float, dt: float, realtime: bool = True, *, fps: float = 30.0,
-                 clock=time.perf_counter, sleep=time.sleep, **scene_kwargs):
+                 wait: bool = False, clock=time.perf_counter, sleep=time.sleep, **scene_kwargs):
         if not (dt > 0):
-            raise ValueError(f"dt = {dt!r}: a positive control period [s]")
+            raise ConfigError("dt", dt, "a positive control period [s]")
         if not (fps > 0):
-            raise ValueError(f"fps = {fps!r}: a positive redraw rate [1/s]")
+            raise ConfigError("fps", fps, "a positive redraw rate [1/s]")
         self.scene = Scene(vis, mass, **scene_kwargs)
         self.dt = float(dt)
         self.realtime = bool(realtime)
+        self.wait = bool(wait)
         self.frame_period = 1.0 / float(fps)
         self.frames_drawn = 0
         self.ticks = 0
@@ -60,6 +64,9 @@ class LiveView:
             com = np.asarray(row["com_pos"], dtype=float)
             h = self.scene.style.live_ground_half_extent
             self.scene.setup(bounds=(com[0] - h, com[0] + h, com[1] - h, com[1] + h))
+            if self.wait:
+                self.scene.update(row)
+                self.scene.vis.wait()
             self._t0, self._wall0 = t, self._clock()
         if "joystick_pos" in row and t - self._t_path_sample >= _PATH_SAMPLE_PERIOD - 1e-12:
             self._path.append(np.asarray(row["joystick_pos"], dtype=float).copy())

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import BidError
+from ..errors import BidError, ConfigError
 
 #: key -> trailing shape (``None`` = any length on that axis) the viewer needs.
 REQUIRED_KEYS: dict[str, tuple] = {
@@ -99,7 +99,7 @@ def frame_indices(t: np.ndarray, fps: float) -> np.ndarray:
     frames (the first at t[0], the last within 1/fps of t[-1]).
     """
     if fps <= 0:
-        raise LogFormatError("fps", fps, "a positive frame rate [1/s]")
+        raise ConfigError("fps", fps, "a positive frame rate [1/s]")
     t = np.asarray(t, dtype=float)
     duration = float(t[-1] - t[0])
     n_frames = int(np.floor(duration * fps + 1e-9)) + 1

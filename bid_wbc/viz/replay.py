@@ -5,27 +5,35 @@ import time
 
 import numpy as np
 
+from ..errors import ConfigError
 from .logio import decimate, frame_indices, log_row, validate_log
 from .scene import Scene, log_bounds
 
 
 def replay(log: dict, vis, mass: float, realtime: bool = True, *, fps: float = 30.0,
-           speed: float = 1.0, clock=time.perf_counter, sleep=time.sleep, **scene_kwargs) -> int:
+           speed: float = 1.0, wait: bool = False, clock=time.perf_counter, sleep=time.sleep,
+           **scene_kwargs) -> int:
     """Draw ``log`` frame by frame (``fps`` frames per second of log time); return the frame count.
 
     realtime:
         Pace the frames at ``speed`` x wall-clock time (False: as fast as possible).
+    wait:
+        Block until a browser has connected to the server (``vis.wait()``) before the first
+        frame, so the replay is not over before anyone watches it.
     scene_kwargs:
         Passed to :class:`~bid_wbc.viz.scene.Scene` (gravity, style, camera, follow, ...).
     """
     validate_log(log)
     if not (speed > 0):
-        raise ValueError(f"speed = {speed!r}: a positive playback speed factor")
+        raise ConfigError("speed", speed, "a positive playback speed factor")
     scene = Scene(vis, mass, **scene_kwargs)
     t = np.asarray(log["t"], dtype=float)
     scene.setup(bounds=log_bounds(log, scene.style.ground_margin),
                 nominal_path=decimate(np.asarray(log["joystick_pos"]), t, 0.05))
     indices = frame_indices(t, fps)
+    scene.update(log_row(log, int(indices[0])))
+    if wait:
+        vis.wait()
     wall0 = clock()
     for i, k in enumerate(indices):
         if realtime:

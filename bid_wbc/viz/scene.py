@@ -38,6 +38,7 @@ import meshcat.geometry as mg
 import numpy as np
 from meshcat.animation import AnimationFrameVisualizer
 
+from ..errors import ConfigError
 from .camera import set_camera_position
 from .logio import LogFormatError
 from .style import DEFAULT_CAMERA, DEFAULT_LOOK_HEIGHT, Style
@@ -108,11 +109,11 @@ class Scene:
                  root: str = "bid", follow: bool = True, look_height: float = DEFAULT_LOOK_HEIGHT,
                  camera=DEFAULT_CAMERA, force_scale: float | None = None):
         if not (np.isfinite(mass) and mass > 0):
-            raise LogFormatError("mass", mass, "a positive robot mass [kg]")
+            raise ConfigError("mass", mass, "a positive robot mass [kg]")
         if not (np.isfinite(gravity) and gravity > 0):
-            raise LogFormatError("gravity", gravity, "a positive gravitational acceleration [m/s^2]")
+            raise ConfigError("gravity", gravity, "a positive gravitational acceleration [m/s^2]")
         if not root or "/" in root:
-            raise LogFormatError("root", root, "a non-empty node name without '/'")
+            raise ConfigError("root", root, "a non-empty node name without '/'")
         self.vis = vis
         self.root_name = root
         self.root = vis[root]
@@ -275,8 +276,12 @@ class Scene:
         return states
 
     def plan_points(self, com_plan) -> np.ndarray:
-        """The (at most ``style.plan_points``) points of ``com_plan`` that are drawn."""
+        """The points of ``com_plan`` that are drawn: finite, without repeats, at most
+        ``style.plan_points`` of them (evenly subsampled, first and last kept)."""
         plan = np.asarray(com_plan, dtype=float).reshape(-1, 3)
+        plan = plan[np.all(np.isfinite(plan), axis=1)]
+        if len(plan) >= 2:   # phases share their end points: drop repeated points
+            plan = plan[np.r_[True, np.linalg.norm(np.diff(plan, axis=0), axis=1) > 1e-9]]
         if len(plan) <= self._plan_segments + 1:
             return plan
         idx = np.unique(np.round(np.linspace(0, len(plan) - 1, self._plan_segments + 1)).astype(int))
@@ -292,7 +297,7 @@ class Scene:
             self._apply_live(states)
         else:
             if not isinstance(frame, AnimationFrameVisualizer):
-                raise LogFormatError("frame", type(frame).__name__, "an Animation.at_frame(vis, i) view")
+                raise ConfigError("frame", type(frame).__name__, "an Animation.at_frame(vis, i) view")
             self._apply_frame(states, frame[self.root_name])
 
     def _apply_live(self, states: dict[str, NodeState]) -> None:

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import meshcat
 
-from ..errors import BidError
+from ..errors import BidError, ConfigError
 
 
 class ViewerServerError(BidError, RuntimeError):
@@ -52,7 +52,7 @@ def start_server(port: int | None = None, *, timeout: float = 30.0) -> tuple[mes
     The server stops with :func:`stop_server`, at interpreter exit, or when this process dies.
     """
     if port is not None and not (isinstance(port, int) and 0 < port < 65536):
-        raise ViewerServerError(f"port = {port!r}: an integer in 1..65535, or None for the first free port")
+        raise ConfigError("port", port, "an integer in 1..65535, or None for the first free port from 7000")
     package_root = str(Path(__file__).resolve().parents[2])
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (package_root, env.get("PYTHONPATH")) if p)

@@ -20,8 +20,8 @@ import pinocchio.visualize  # noqa: F401  (pin 4 needs the explicit import)
 from meshcat.animation import AnimationFrameVisualizer
 from pinocchio.visualize import MeshcatVisualizer
 
+from ..errors import ConfigError
 from .camera import set_camera_position  # noqa: F401  (re-exported for URDF users)
-from .logio import LogFormatError
 
 class _AnimatableMeshcatVisualizer(MeshcatVisualizer):
     """MeshcatVisualizer whose ``viewer`` may be an animation frame (``anim.at_frame(vis, i)``)."""
@@ -56,7 +56,7 @@ class UrdfRobot:
     def __init__(self, vis, urdf_path, *, package_dirs=None, root_joint=None, name: str = "robot"):
         urdf_path = Path(urdf_path)
         if not urdf_path.is_file():
-            raise LogFormatError("urdf_path", str(urdf_path), "an existing URDF file")
+            raise ConfigError("urdf_path", str(urdf_path), "an existing URDF file")
         dirs = [str(p) for p in (package_dirs or [urdf_path.parent])]
         if root_joint is None:
             model, collision, visual = pin.buildModelsFromUrdf(str(urdf_path), dirs)
@@ -89,12 +89,12 @@ class UrdfRobot:
         """Place the robot at configuration ``q``: live, or into ``frame = anim.at_frame(vis, i)``."""
         q = np.asarray(q, dtype=float)
         if q.shape != (self.model.nq,):
-            raise LogFormatError("q.shape", q.shape, f"({self.model.nq},) for this model")
+            raise ConfigError("q.shape", q.shape, f"({self.model.nq},) for this model")
         if frame is None:
             self.viz.display(q)
             return
         if not isinstance(frame, AnimationFrameVisualizer):
-            raise LogFormatError("frame", type(frame).__name__, "an Animation.at_frame(vis, i) view")
+            raise ConfigError("frame", type(frame).__name__, "an Animation.at_frame(vis, i) view")
         saved = self.viz.viewer
         self.viz.viewer = AnimationFrameVisualizer(frame.animation, self.vis.path, frame.current_frame)
         try:

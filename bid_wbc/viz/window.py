@@ -35,6 +35,7 @@ class RecordingWindow:
         self.commands: list[dict] = []
         self.nodes: dict[str, SceneNode] = {}
         self.animation: dict | None = None
+        self.waits = 0   # calls of wait() (a live server blocks there until a browser connects)
 
     # -- the ViewerWindow interface used by meshcat.Visualizer ------------------------------
     def send(self, command) -> None:
@@ -63,6 +64,7 @@ class RecordingWindow:
         return self
 
     def wait(self):
+        self.waits += 1
         return "ok"
 
     # -- inspection --------------------------------------------------------------------------

@@ -37,8 +37,9 @@ Status codes (:class:`QpStatus`, logged as ``qp_status``):
 from .contacts import Contact, ContactRows, LegContact, PointContact
 from .controller import QpStatus, WbcResult, WholeBodyController
 from .layout import VariableLayout
-from .qp import NoSolutionFound, QpBuilder, QpProblem, QpSolver, SolverOutput, build_qp
+from .qp import NoSolutionFound, QpBuilder, QpProblem, build_qp
 from .settings import WbcSettings
+from .solver import QpSolver, SolverOutput
 from .state import WbcState
 from .tasks import (AngularMomentumTask, FramePositionTask, LinearMomentumTask, PostureTask,
                     RegularisationTask, Task)

@@ -83,6 +83,8 @@ class LegContact(Contact):
         self.foot = np.zeros(3)
         self.direction = np.array([0.0, 0.0, 1.0])  # u of the last compute()
         self.length = 0.0                           # |p_attach - p_foot| of the last compute() [m]
+        self._upper = self.max_force
+        self._inside_pyramid = True
         self._eq_vdot: np.ndarray | None = None
         self._eq_force = np.zeros((2, 3))
         self._eq_rhs = np.zeros(2)
@@ -106,10 +108,12 @@ class LegContact(Contact):
         self.length = length = math.sqrt(leg_x * leg_x + leg_y * leg_y + leg_z * leg_z)
         if length > _MIN_LEG_LENGTH:
             u_x, u_y, u_z = leg_x / length, leg_y / length, leg_z / length
-            self._in_upper[0] = self.max_force
+            self._upper = self.max_force
         else:  # zero-length leg: no direction, no force
             u_x, u_y, u_z = 0.0, 0.0, 1.0
-            self._in_upper[0] = 0.0
+            self._upper = 0.0
+        self._in_upper[0] = self._upper
+        self._inside_pyramid = abs(u_x) <= self.mu * u_z and abs(u_y) <= self.mu * u_z
         u = self.direction
         u[0], u[1], u[2] = u_x, u_y, u_z
         # orthonormal complement (e1, e2) of u: f . e1 = f . e2 = 0 keeps f along the leg;
@@ -142,14 +146,14 @@ class LegContact(Contact):
         """Force used when the QP fails, and the groups that clipped it: the projection (29)
         clipped to ``[0, max_force]`` along the leg, and zero when the leg lies outside the
         friction pyramid [N]."""
-        u = self.direction
-        if abs(u[0]) > self.mu * u[2] or abs(u[1]) > self.mu * u[2]:
+        if not self._inside_pyramid:
             return np.zeros(3), {FRICTION}
+        u = self.direction
         push = float(u @ f_leg_des)
         if push < 0.0:
             return np.zeros(3), {UNILATERAL}
-        if push > self._in_upper[0]:
-            return u * self._in_upper[0], {FORCE_LIMIT}
+        if push > self._upper:
+            return u * self._upper, {FORCE_LIMIT}
         return u * push, set()
 
 

@@ -18,8 +18,9 @@ from ..robot import RobotModel
 from ..tomlio import finite_float
 from .contacts import FORCE_LIMIT, FRICTION, UNILATERAL, Contact, LegContact, PointContact
 from .layout import VariableLayout
-from .qp import NoSolutionFound, QpBuilder, QpProblem, QpSolver
+from .qp import NoSolutionFound, QpBuilder, QpProblem
 from .settings import WbcSettings
+from .solver import QpSolver
 from .state import WbcState
 from .tasks import (AngularMomentumTask, FramePositionTask, LinearMomentumTask, PostureTask,
                     RegularisationTask, Task)
@@ -46,9 +47,12 @@ class WbcResult:
         status: :class:`QpStatus`.
         iterations: ProxQP iterations (0 when the QP was skipped).
         unilateral_active: the leg would pull; the force was clipped at 0 (push only).
-        friction_active: the friction pyramid binds.
+        friction_active: the friction pyramid binds (for a point foot the force cannot turn,
+            so this means the leg leans out of the pyramid and the force is 0).
         force_limit_active: the leg force is at max_leg_force.
         torque_limit_active: a joint torque is at its limit.
+            A group is active when one of its rows has a non-zero ProxQP multiplier; at a zero
+            force held by several groups at once (pull *and* lean), more than one may be set.
         leg_direction: (3,) unit vector foot -> attachment of a massless stance leg (0 otherwise).
         solver_status: ProxQP's status name ("" when the QP was skipped).
     """
@@ -106,6 +110,7 @@ class WholeBodyController:
         self.gravity_vector = np.array([0.0, 0.0, -self.gravity])
         accel_scale = self.gravity if self.gravity > 0 else 9.81
         self._scales = (accel_scale, robot.mass * accel_scale, robot.mass * accel_scale * 1.0)
+        self._negligible_force2 = (1e-12 * self._scales[1]) ** 2  # [N^2]
         s = self.settings
         if robot.contact_model == "massless_leg_point_foot":
             self.contacts: dict[str, Contact] = {
@@ -164,20 +169,22 @@ class WholeBodyController:
             return WbcResult(v_dot, np.zeros(3), np.zeros(0), QpStatus.NO_CONTACT, 0, False, False,
                              False, False, np.zeros(3))
         out = self.solver.solve(problem)
-        leg_direction = (contacts[0].direction.copy() if contacts and isinstance(contacts[0],
-                         LegContact) else np.zeros(3))
+        leg = contacts[0] if contacts and isinstance(contacts[0], LegContact) else None
+        leg_direction = leg.direction.copy() if leg is not None else np.zeros(3)
         layout = problem.layout
         if out.solved:
             x = out.x * layout.scale
             active = self.solver.active_groups(problem, out.z)
             v_dot = x[layout.vdot].copy()
             f_contact = x[layout.forces][:3].copy() if contacts else np.zeros(3)
-            if leg_direction.any():
+            if leg is not None:
                 # remove the solver-tolerance residue (a 1e-8 N pull, a component across the
                 # leg) and keep v_dot consistent with the dynamics
-                exact = contacts[0].polish(f_contact)
-                correction = self.state.frame_jacobian(contacts[0].attachment).T @ (exact - f_contact)
-                v_dot += np.linalg.solve(self.state.mass_matrix, correction)
+                exact = leg.polish(f_contact)
+                change = exact - f_contact
+                if change @ change > self._negligible_force2:
+                    correction = self.state.frame_jacobian(leg.attachment).T @ change
+                    v_dot += np.linalg.solve(self.state.mass_matrix, correction)
                 f_contact = exact
             return WbcResult(v_dot, f_contact, x[layout.tau].copy(),
                              QpStatus.SOLVED, out.iterations, UNILATERAL in active,
@@ -230,7 +237,7 @@ class WholeBodyController:
             layout = VariableLayout(self.model.nv, key, self.robot.n_actuated, *self._scales)
             builder = QpBuilder(layout, contacts, self.state, self.robot.torque_limits)
             self._builders[key] = builder
-        self._fallback_f_leg = f_com_des - self.robot.mass * self.gravity_vector
+        self._f_com_des = f_com_des
         self.last_problem = builder.build(self.state, tasks, contacts)
         return self.last_problem, contacts
 
@@ -242,7 +249,8 @@ class WholeBodyController:
         f_contact, active = np.zeros(3), set()
         generalized = -self.state.nonlinear.copy()
         if contacts:
-            f_contact, active = contacts[0].fallback_force(self._fallback_f_leg)
+            f_leg_des = self._f_com_des - self.robot.mass * self.gravity_vector
+            f_contact, active = contacts[0].fallback_force(f_leg_des)
             jacobian = contacts[0].compute(self.state, self.last_problem.layout).jacobian
             generalized += jacobian.T @ f_contact
         v_dot = np.linalg.solve(self.state.mass_matrix, generalized)

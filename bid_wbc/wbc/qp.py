@@ -1,4 +1,4 @@
-"""Assemble the whole-body QP (:func:`build_qp`, inspectable) and solve it with ProxQP.
+"""Assemble the whole-body QP into an inspectable :class:`QpProblem` (solving: :mod:`.solver`).
 
 The problem, in the normalised variables ``x = x_phys / layout.scale``::
 
@@ -8,28 +8,21 @@ The problem, in the normalised variables ``x = x_phys / layout.scale``::
                 l <= C x <= u      contact inequalities, torque limits
 
 ``H, g`` sum the tasks' ``1/2 w ||(A_t x_phys - b_t) / unit_t||^2``.  Dynamics rows are divided by
-``layout.force_scale``.  :class:`QpSolver` keeps one ``proxqp.dense.QP`` per problem size, built
-once (``init`` with the Ruiz preconditioner), then ``update`` (preconditioner kept) + ``solve``
-warm-started from the previous result (DESIGN pitfall 10).
+``layout.force_scale``.  :class:`QpBuilder` writes into preallocated buffers each tick (constant
+parts, e.g. the regularisation and the actuation matrix, are built once).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-import math
-from typing import NamedTuple, Sequence
+from typing import Sequence
 
 import numpy as np
-from proxsuite import proxqp
 
 from ..errors import BidError
 from .contacts import Contact
 from .layout import VariableLayout
 from .state import WbcState
 from .tasks import Task
-
-_WARM = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-_COLD = proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
-_SOLVED = proxqp.PROXQP_SOLVED
 
 
 class NoSolutionFound(BidError, RuntimeError):
@@ -180,93 +173,3 @@ def build_qp(state: WbcState, tasks: Sequence[Task], contacts: Sequence[Contact]
         raise BidError(f"build_qp: layout has {len(layout.contacts)} contacts, got {len(contacts)}")
     limits = np.full(layout.n_tau, np.inf) if torque_limits is None else np.asarray(torque_limits)
     return QpBuilder(layout, contacts, state, limits).build(state, tasks, contacts).copy()
-
-
-class SolverOutput(NamedTuple):
-    """Result of :meth:`QpSolver.solve`: normalised primal ``x``, duals ``y`` (equalities) and
-    ``z`` (inequalities, > 0 at an active upper bound, < 0 at an active lower bound).  The
-    arrays are copies."""
-
-    x: np.ndarray
-    y: np.ndarray
-    z: np.ndarray
-    solved: bool
-    status: str
-    iterations: int
-
-
-class QpSolver:
-    """Persistent ProxQP solvers, one per problem size (init once, then update + warm start)."""
-
-    def __init__(self, eps_abs: float = 1e-9, max_iter: int = 1000):
-        self.eps_abs = float(eps_abs)
-        self.max_iter = int(max_iter)
-        self._solvers: dict[tuple[int, int, int], proxqp.dense.QP] = {}
-        self._cold: set[tuple[int, int, int]] = set()
-        self.n_init = 0  # number of ProxQP initialisations so far (for inspection / tests)
-
-    def solve(self, problem: QpProblem) -> SolverOutput:
-        """Solve ``problem``; never raises on a solver failure (see ``SolverOutput.solved``)."""
-        H, A, C = problem.H, problem.A, problem.C
-        key = (H.shape[0], A.shape[0], C.shape[0])
-        b = problem.b
-        l, u = problem.l, problem.u
-        if not key[1]:
-            A = b = None
-        if not key[2]:
-            C = l = u = None
-        qp = self._solvers.get(key)
-        warm = qp is not None and key not in self._cold
-        if qp is None:
-            qp = proxqp.dense.QP(*key)
-            qp.settings.eps_abs = self.eps_abs
-            qp.settings.eps_rel = 0.0
-            qp.settings.max_iter = self.max_iter
-            qp.settings.verbose = False
-            # set before init: switching to it after init, before a first solve, segfaults
-            qp.settings.initial_guess = _WARM
-            qp.init(H, problem.g, A, b, C, l, u, compute_preconditioner=True)
-            self._solvers[key] = qp
-            self.n_init += 1
-            qp.solve()
-        else:
-            # keep the preconditioner of init (DESIGN pitfall 10)
-            qp.update(H, problem.g, A, b, C, l, u, False)
-            if warm:
-                qp.solve()
-            else:
-                self._cold_solve(qp)
-        results = qp.results
-        info = results.info
-        iterations = info.iter
-        if warm and info.status != _SOLVED:
-            # a warm start can mislead ProxQP at degenerate vertices (e.g. a zero leg force held
-            # by friction and unilaterality at once: false PRIMAL_INFEASIBLE); retry cold once
-            self._cold_solve(qp)
-            results = qp.results
-            info = results.info
-            iterations += info.iter
-        x = np.array(results.x)
-        solved = info.status == _SOLVED and math.isfinite(x @ x)
-        if solved:
-            self._cold.discard(key)
-        else:
-            self._cold.add(key)  # a failed result is no warm start for the next tick
-        return SolverOutput(x, np.array(results.y), np.array(results.z), solved,
-                            info.status.name, iterations)
-
-    @staticmethod
-    def _cold_solve(qp) -> None:
-        qp.settings.initial_guess = _COLD
-        qp.solve()
-        qp.settings.initial_guess = _WARM
-
-    def active_groups(self, problem: QpProblem, z: np.ndarray, tol: float = 1e-7) -> set[str]:
-        """Names of the inequality groups with a non-zero multiplier (binding constraints)."""
-        active: set[str] = set()
-        for (lower, upper), z_row in zip(problem.in_groups, z):
-            if z_row > tol and upper:
-                active.add(upper)
-            elif z_row < -tol and lower:
-                active.add(lower)
-        return active

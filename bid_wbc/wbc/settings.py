@@ -18,14 +18,14 @@ robots.  Every key is optional; unknown keys and out-of-range values raise
     posture_kp = 100.0           # [1/s^2]
     posture_kd = 20.0            # [1/s]
     eps_abs = 1e-9               # ProxQP tolerance on the normalised problem (~5e-7 N for 50 kg)
-    max_iter = 1000              # ProxQP iteration limit per tick
+    max_iter = 200               # ProxQP iteration limit per solve (typical: 2-10)
     strict = false               # true: raise NoSolutionFound instead of the fallback
     # mu = 1.0                   # override robot.toml [contact] mu [-]
     # max_leg_force = 10000.0    # override robot.toml [contact] max_leg_force [N]
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 
 from ..errors import ConfigError
 from ..tomlio import check_keys, finite_float, number
@@ -52,7 +52,7 @@ class WbcSettings:
     posture_kp: float = 100.0  # [1/s^2]
     posture_kd: float = 20.0  # [1/s]
     eps_abs: float = 1e-9
-    max_iter: int = 1000
+    max_iter: int = 200
     strict: bool = False
     mu: float | None = None            # [-] overrides the robot's mu when set
     max_leg_force: float | None = None  # [N] overrides the robot's max_leg_force when set
@@ -73,6 +73,10 @@ class WbcSettings:
             value = getattr(self, name)
             if value is not None:
                 finite_float(value, f"wbc.{name}", minimum=0.0, strict_min=True)
+
+    def with_strict(self, strict: bool = True) -> "WbcSettings":
+        """A copy with ``strict`` set (raise :class:`NoSolutionFound` instead of the fallback)."""
+        return replace(self, strict=strict)
 
     @classmethod
     def from_table(cls, table: dict | None, source: str | None = None) -> "WbcSettings":

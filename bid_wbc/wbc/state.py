@@ -33,7 +33,6 @@ class WbcState:
         nonlinear: (nv,) h = C v + g [N, N m].
         centroidal_map: (6, nv) A_g, momentum h_g = A_g v (linear rows first).
         centroidal_drift: (6,) dA_g v, so that d/dt h_g = A_g v_dot + dA_g v [N, N m].
-        com: (3,) CoM position [m].
     """
 
     def __init__(self, robot: RobotModel, model: pin.Model | None = None):
@@ -48,7 +47,6 @@ class WbcState:
         self.nonlinear = np.zeros(nv)
         self.centroidal_map = np.zeros((6, nv))
         self.centroidal_drift = np.zeros(6)
-        self.com = np.zeros(3)
         self._zero_acc = np.zeros(nv)
         self._frames: dict[str, int] = {}
         self._jacobian: dict[str, np.ndarray] = {}
@@ -93,14 +91,14 @@ class WbcState:
         pin.computeCentroidalMapTimeVariation(model, data, q, v)
         self.centroidal_map[:] = data.Ag.reshape(self._wide)
         np.dot(data.dAg.reshape(self._wide), v, out=self.centroidal_drift)
-        self.com[:] = data.com[0]
         if self._frames:
             if self._derivatives:
                 pin.forwardKinematics(model, data, q, v, self._zero_acc)
             pin.computeJointJacobians(model, data, q)
             pin.updateFramePlacements(model, data)
             for name, frame_id in self._frames.items():
-                self._jacobian[name][:] = pin.getFrameJacobian(model, data, frame_id, _LWA).reshape(self._wide)[:3]
+                jacobian = pin.getFrameJacobian(model, data, frame_id, _LWA)
+                self._jacobian[name][:] = jacobian.reshape(self._wide)[:3]
                 self._position[name][:] = data.oMf[frame_id].translation
                 if name in self._derivatives:
                     self._velocity[name][:] = pin.getFrameVelocity(model, data, frame_id,
@@ -108,6 +106,11 @@ class WbcState:
                     self._drift[name][:] = pin.getFrameClassicalAcceleration(
                         model, data, frame_id, _LWA).linear
         self.updated = True
+
+    @property
+    def com(self) -> np.ndarray:
+        """CoM position [m] (computed by the centroidal map of :meth:`update`)."""
+        return np.array(self.data.com[0])
 
     # ------------------------------------------------------------------ frame access
     def frame_position(self, name: str) -> np.ndarray:
