@@ -92,6 +92,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="apply the template's leg force directly (no (29), no QP)")
     run.add_argument("--no-qp", action="store_true", help="use the projection (29) instead of the QP")
     run.add_argument("--robot", default="point_mass_biped", help="robot for the QP [point_mass_biped]")
+    run.add_argument("--strict-qp", action="store_true",
+                     help="end the run when the QP fails instead of applying its fallback")
     run.add_argument("--max-leg-length", type=_positive("--max-leg-length"),
                      help="simulator leg-length limit [m] (default: none)")
     run.add_argument("--out", help="write DIR/log.npz and DIR/summary.json")
@@ -144,7 +146,7 @@ def cmd_run(args) -> int:
     scenario = _scenario_from_args(args)
     tracker = "direct" if args.no_projection else ("projection" if args.no_qp else "qp")
     options = RunOptions(tracker=tracker, robot=args.robot, max_leg_length=args.max_leg_length,
-                         record_plan=bool(args.view or args.html))
+                         record_plan=bool(args.view or args.html), strict_qp=args.strict_qp)
     on_tick = None
     if args.view:
         from .viz import LiveView, start_server

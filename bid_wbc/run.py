@@ -52,10 +52,15 @@ class RunOptions:
 
 @dataclass
 class RunResult:
-    """The log (dict of arrays, see :mod:`bid_wbc.log`) and the summary of one run."""
+    """The log (dict of arrays, see :mod:`bid_wbc.log`) and the summary of one run.
+
+    ``error`` holds the exception that ended a fallen run (e.g. a
+    :class:`bid_wbc.wbc.NoSolutionFound` in strict mode, which carries the QP problem).
+    """
 
     log: dict[str, np.ndarray]
     summary: dict = field(default_factory=dict)
+    error: BaseException | None = None
 
     def save(self, out_dir: str | Path) -> Path:
         """Write ``out_dir/log.npz`` and ``out_dir/summary.json``."""
@@ -115,7 +120,7 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
     plan_points = 5 * PLAN_POINTS_PER_SEGMENT if options.record_plan else 0
     buf = LogBuffer(n_ticks, plan_points)
     a = buf.arrays
-    status, reason = "ok", ""
+    status, reason, error = "ok", "", None
     stance_steps = 0
     max_leg = 0.0
 
@@ -126,7 +131,7 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
         try:
             out = planner.step(t, robot.com_pos, robot.com_vel)
         except NoPlanError as exc:
-            status, reason = "fell", f"t = {t:.3f} s: {exc.reason}"
+            status, reason, error = "fell", f"t = {t:.3f} s: {exc.reason}", exc
             break
         robot.place_feet(out.foot_refs, out.stance_leg)
         stance_foot = robot.feet[out.stance_leg] if out.stance_leg >= 0 else None
@@ -142,7 +147,7 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
         try:
             tracked = tracker.track(robot.com_pos, robot.com_vel, stance_foot, out.f_leg_des)
         except BidError as exc:
-            status, reason = "fell", f"t = {t:.3f} s: {exc}"
+            status, reason, error = "fell", f"t = {t:.3f} s: {exc}", exc
             break
         f_ext = pushes.mean_force(t, dt)
         f_leg = tracked.f_leg
@@ -203,4 +208,4 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
         "scenario": scenario.name,
         "options": asdict(options),
     }
-    return RunResult(log, summary)
+    return RunResult(log, summary, error)

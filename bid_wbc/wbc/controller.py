@@ -107,6 +107,7 @@ class WholeBodyController:
         self.model = pin.Model(robot.model)  # own copy: its gravity is this controller's
         self.model.gravity.linear = np.array([0.0, 0.0, -self.gravity])
         self.state = WbcState(robot, self.model)
+        self._zero_tau = np.zeros(self.model.nv)
         self.gravity_vector = np.array([0.0, 0.0, -self.gravity])
         accel_scale = self.gravity if self.gravity > 0 else 9.81
         self._scales = (accel_scale, robot.mass * accel_scale, robot.mass * accel_scale * 1.0)
@@ -163,11 +164,16 @@ class WholeBodyController:
             NoSolutionFound: in strict mode, when ProxQP fails (carries the problem).
             BidError: for malformed or non-finite inputs.
         """
-        problem, contacts = self._prepare(q, v, stance_foot, f_com_des, stance_leg, swing_targets)
-        if problem is None:  # flight, nothing actuated: free fall
-            v_dot = np.linalg.solve(self.state.mass_matrix, -self.state.nonlinear)
+        if stance_foot is None and self.robot.n_actuated == 0:
+            # flight with nothing actuated: no QP, free fall (ABA, without the full state update)
+            q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+            if not math.isfinite(q @ q + v @ v):
+                raise BidError(f"state: q = {q}, v = {v} are not finite")
+            self.last_problem = None
+            v_dot = np.array(pin.aba(self.model, self.state.data, q, v, self._zero_tau))
             return WbcResult(v_dot, np.zeros(3), np.zeros(0), QpStatus.NO_CONTACT, 0, False, False,
                              False, False, np.zeros(3))
+        problem, contacts = self._prepare(q, v, stance_foot, f_com_des, stance_leg, swing_targets)
         out = self.solver.solve(problem)
         leg = contacts[0] if contacts and isinstance(contacts[0], LegContact) else None
         leg_direction = leg.direction.copy() if leg is not None else np.zeros(3)
