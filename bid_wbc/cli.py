@@ -51,26 +51,16 @@ def parse_push(text: str):
     return ForceWindow(tuple(force), start, end)
 
 
-def _positive(option: str):
+def _number(option: str, positive: bool = False):
+    """argparse type: a finite float (and > 0 when ``positive``), errors naming the option."""
     def convert(text: str) -> float:
         try:
             value = float(text)
         except ValueError:
             raise UsageError(f"{option} = {text!r}: expected a number") from None
-        if not (math.isfinite(value) and value > 0):
-            raise UsageError(f"{option} = {text!r}: must be a finite number > 0")
-        return value
-    return convert
-
-
-def _finite(option: str):
-    def convert(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise UsageError(f"{option} = {text!r}: expected a number") from None
-        if not math.isfinite(value):
-            raise UsageError(f"{option} = {text!r}: must be finite")
+        if not math.isfinite(value) or (positive and not value > 0):
+            raise UsageError(f"{option} = {text!r}: must be a finite number"
+                             + (" > 0" if positive else ""))
         return value
     return convert
 
@@ -82,10 +72,10 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run the closed loop and print a summary")
     run.add_argument("--controller", default="paper", help="controller name or TOML path [paper]")
     run.add_argument("--scenario", help="scenario name or TOML path [default]")
-    run.add_argument("--duration", type=_positive("--duration"), help="override the duration [s]")
-    run.add_argument("--dt", type=_positive("--dt"), help="control period [s] (default 0.001)")
+    run.add_argument("--duration", type=_number("--duration", positive=True), help="override the duration [s]")
+    run.add_argument("--dt", type=_number("--dt", positive=True), help="control period [s] (default 0.001)")
     run.add_argument("--speed", help="constant joystick velocity VX,VY [m/s], heading frame")
-    run.add_argument("--yaw-rate", type=_finite("--yaw-rate"), help="constant yaw rate [rad/s]")
+    run.add_argument("--yaw-rate", type=_number("--yaw-rate"), help="constant yaw rate [rad/s]")
     run.add_argument("--push", action="append", default=[], metavar="FX,FY,FZ@T0:T1",
                      help="constant force [N] from T0 to T1 [s]; repeatable")
     run.add_argument("--no-projection", action="store_true",
@@ -94,7 +84,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--robot", default="point_mass_biped", help="robot for the QP [point_mass_biped]")
     run.add_argument("--strict-qp", action="store_true",
                      help="end the run when the QP fails instead of applying its fallback")
-    run.add_argument("--max-leg-length", type=_positive("--max-leg-length"),
+    run.add_argument("--max-leg-length", type=_number("--max-leg-length", positive=True),
                      help="simulator leg-length limit [m] (default: none)")
     run.add_argument("--out", help="write DIR/log.npz and DIR/summary.json")
     run.add_argument("--view", action="store_true", help="stream the run into Meshcat in real time")
@@ -104,7 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
     view = sub.add_parser("view", help="replay a saved log in Meshcat")
     view.add_argument("log", help="path to log.npz")
     view.add_argument("--html", help="write a self-contained HTML animation instead of serving")
-    view.add_argument("--mass", type=_positive("--mass"), default=50.0,
+    view.add_argument("--mass", type=_number("--mass", positive=True), default=50.0,
                       help="robot mass for force-arrow scaling [kg]")
 
     bench = sub.add_parser("bench", help="measure planner, QP and loop speed")

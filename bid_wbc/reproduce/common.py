@@ -121,6 +121,7 @@ class Section:
     metrics: dict[str, dict] = field(default_factory=dict)
     details: dict[str, Any] = field(default_factory=dict)
     figures: list[Path] = field(default_factory=list)
+    artifacts: dict[str, Any] = field(default_factory=dict)  # in-memory only (logs), not written
 
 
 class Progress:
@@ -178,6 +179,16 @@ def constant_run(speed: float, duration: float, push: tuple[float, float, float]
 
 def finite(value: float) -> bool:
     return isinstance(value, (int, float)) and math.isfinite(value)
+
+
+def agreement(ours: float, paper: float, rel: float = 0.1) -> str:
+    """'matches' within ``rel`` of the paper's value, else 'differs from' with the ratio."""
+    if not (finite(ours) and finite(paper)) or paper == 0:
+        return "cannot be compared with"
+    ratio = ours / paper
+    if abs(ratio - 1.0) <= rel:
+        return f"matches (within {rel * 100:.0f} %)"
+    return f"differs from ({ratio:.2f} x)"
 
 
 def setup_matplotlib():

@@ -72,6 +72,16 @@ def state_distance(a: np.ndarray, b: np.ndarray, stance_time: float) -> np.ndarr
     return np.hypot(diff[..., 0], stance_time * diff[..., 1])
 
 
+def last_state(times: np.ndarray, legs: np.ndarray, states: np.ndarray, before: float,
+               leg: int | None = None) -> tuple[int, np.ndarray]:
+    """Leg and state of the last section crossing before ``before`` [s] (of ``leg`` if given)."""
+    mask = times < before
+    if leg is not None:
+        mask &= legs == leg
+    k = np.flatnonzero(mask)[-1]
+    return int(legs[k]), states[k]
+
+
 def convergence(times: np.ndarray, states: np.ndarray, window: tuple[float, float],
                 stance_time: float, end: float) -> dict:
     """Successive same-leg distances d_k and per-phase summaries (before / during / after)."""
@@ -119,19 +129,20 @@ def run(settings: Settings, out_dir: Path, progress=None) -> Section:
         conv = convergence(times, states, window, T, settings.fig9_duration)
         convergences[axis] = conv
         q_times, q_legs, q_states = section_states(quiet, axis, params)
-        final_leg = legs[-1]
-        q_last = q_states[q_legs == final_leg][-1]
-        to_quiet = float(state_distance(states[-1], q_last, T)) * 1e3
+        end = settings.fig9_duration + 1.0
+        leg_end, state_end = last_state(times, legs, states, end)
+        to_quiet = float(state_distance(state_end, last_state(q_times, q_legs, q_states, end,
+                                                              leg_end)[1], T)) * 1e3
+        leg_push, state_push = last_state(times, legs, states, window[1])
+        offset = float(state_distance(state_push, last_state(q_times, q_legs, q_states, window[1],
+                                                             leg_push)[1], T)) * 1e3
         detail[axis] = {
             "status": result.summary["status"],
             "before_mm": conv["before_mm"], "during_mm": conv["during_mm"],
             "after_mm": conv["after_mm"],
             "during_settle_s": conv["during_settle_s"], "after_settle_s": conv["after_settle_s"],
             "final_to_unperturbed_mm": to_quiet,
-            "pushed_cycle_offset_mm": float(state_distance(
-                states[(times < window[1])][-1], q_states[(q_times < window[1])
-                                                          & (q_legs == legs[times < window[1]][-1])][-1],
-                T)) * 1e3,
+            "pushed_cycle_offset_mm": offset,
         }
         headline[axis] = max(conv["before_mm"], conv["during_mm"], conv["after_mm"])
     section.details = {"per_axis": detail, "converged_threshold_mm": CONVERGED_MM,
@@ -152,6 +163,8 @@ def run(settings: Settings, out_dir: Path, progress=None) -> Section:
         + "; the pushed cycles lie "
         + ", ".join(f"{a} {detail[a]['pushed_cycle_offset_mm']:.0f} mm" for a in AXES)
         + " from the unperturbed one.")
+    section.artifacts["logs"] = {a: logs[a].log for a in AXES}
+    section.artifacts["window"] = window
     section.figures.append(plot({a: logs[a].log for a in AXES}, convergences, window, out_dir))
     return section
 

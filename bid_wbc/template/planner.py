@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..config import TemplateParams
-from ..errors import NoPlanError
+from ..errors import ConfigError, NoPlanError
 from .flight import predict_touchdown, touchdown_height
 from .horizontal import CmpNodes
 from .phase import Phase, PhaseMachine, other_leg
@@ -57,7 +57,7 @@ class BidPlanner:
     def __init__(self, params: TemplateParams, dt: float, joystick: Joystick,
                  foot_start: np.ndarray | None = None, t0: float = 0.0):
         if not dt > 0:
-            raise ValueError(f"dt = {dt!r}: must be > 0")
+            raise ConfigError("dt", dt, "must be > 0 [s]")
         self.params = params
         self.dt = dt
         self.joystick = joystick
