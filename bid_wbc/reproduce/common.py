@@ -156,6 +156,14 @@ class Progress:
         return time.perf_counter() - self.started
 
 
+def step(progress: Progress | None, label: str, work):
+    """Run ``work()`` as one progress task (or silently without a progress display)."""
+    if progress is None:
+        return work()
+    with progress.task(label):
+        return work()
+
+
 def paper_controller(sway_offset: float | None = None) -> ControllerConfig:
     """The paper's controller, optionally with another sway offset Delta x_com,TD [m]."""
     cfg = load_controller("paper")

@@ -24,7 +24,7 @@ from ..run import RunOptions, simulate
 from ..scenario import load_scenario
 from ..sim import ForceWindow
 from .common import (FLIGHT, PIPELINE, STANCE_PUSHED, STANCE_QUIET, Section, Settings, metric,
-                     save_figure, setup_matplotlib)
+                     save_figure, setup_matplotlib, step)
 
 AXES = ("x", "y", "z")
 CONVERGED_MM = 1.0  # successive-state distance below which a phase counts as on its cycle
@@ -109,14 +109,8 @@ def run(settings: Settings, out_dir: Path, progress=None) -> Section:
     logs = {}
     labels = [(None, "fig9 unperturbed")] + [(a, f"fig9 force {a}") for a in AXES]
     for axis, label in labels:
-        def one(axis=axis):
-            result = simulate("paper", scenario_for(axis, settings), RunOptions(tracker=PIPELINE))
-            logs[axis] = result
-        if progress is not None:
-            with progress.task(label):
-                one()
-        else:
-            one()
+        logs[axis] = step(progress, label, lambda axis=axis: simulate(
+            "paper", scenario_for(axis, settings), RunOptions(tracker=PIPELINE)))
     section = Section()
     window = scenario_for("x", settings).pushes[0]
     window = (window.start, window.end)

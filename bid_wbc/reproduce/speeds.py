@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis import phase_intervals
-from .common import Section, Settings, constant_run, metric, paper_controller, save_figure, setup_matplotlib
+from .common import (Section, Settings, constant_run, metric, paper_controller, save_figure,
+                     setup_matplotlib, step)
 
 INITIAL_FRACTION = 0.2
 
@@ -72,20 +73,21 @@ def unchanged_up_to(peaks: dict[float, float], tol: float) -> tuple[float, float
 
 
 def run(settings: Settings, out_dir: Path, progress=None) -> Section:
-    stances = {}
+    stances: dict[float, dict] = {}
 
-    def grid(speeds, label):
-        def work():
-            for v in speeds:
-                stances[v] = steady_stance(v, settings.speed_duration)
-        if progress is not None:
-            with progress.task(label):
-                work()
-        else:
-            work()
+    def grid(speeds):
+        for v in speeds:
+            stances[v] = steady_stance(v, settings.speed_duration)
 
-    grid(settings.figure_speeds, f"fig10/11 speeds {len(settings.figure_speeds)} runs")
-    grid(settings.threshold_speeds, f"fig11 threshold speeds {len(settings.threshold_speeds)} runs")
+    step(progress, f"fig10/11 speeds ({len(settings.figure_speeds)} runs)",
+         lambda: grid(settings.figure_speeds))
+    step(progress, f"fig11 threshold speeds ({len(settings.threshold_speeds)} runs)",
+         lambda: grid(settings.threshold_speeds))
+    return step(progress, "fig10/11 threshold refinement and plots",
+                lambda: _analyse(stances, settings, out_dir))
+
+
+def _analyse(stances: dict, settings: Settings, out_dir: Path) -> Section:
     failed = [v for v, s in stances.items() if not s["ok"]]
     ok = {v: s for v, s in stances.items() if s["ok"]}
     peaks = {v: float(s["force_norm"].max()) for v, s in ok.items()}
@@ -104,12 +106,16 @@ def run(settings: Settings, out_dir: Path, progress=None) -> Section:
             else:
                 hi = v
         last_ok = lo
-    stiff = {v: stiffness(ok[v]) for v in settings.figure_speeds if v in ok}
-    v0 = min(ok)
-    vmax = max(v for v in settings.figure_speeds if v in ok)
+    figure_speeds = [v for v in settings.figure_speeds if v in ok]
+    stiff = {v: stiffness(ok[v]) for v in figure_speeds}
+    v0, vmax = min(figure_speeds), max(figure_speeds)
     fz0 = ok[v0]["force"][:, 2]
-    spread = max(float(np.abs(ok[v]["force"][: len(fz0), 2] - fz0[: len(ok[v]["force"])]).max())
-                 for v in settings.figure_speeds if v in ok) / float(fz0.max()) * 100.0
+    spread = 0.0
+    for v in figure_speeds:
+        fz = ok[v]["force"][:, 2]
+        n = min(len(fz), len(fz0))
+        spread = max(spread, float(np.abs(fz[:n] - fz0[:n]).max()))
+    spread *= 100.0 / float(fz0.max())
     # the template's own F_z without the projection (29): identical across speeds
     direct = [steady_stance(v, settings.speed_duration, tracker="direct") for v in (v0, vmax)]
     spread_direct = float(np.abs(direct[1]["force"][:, 2] - direct[0]["force"][:, 2]).max()
