@@ -104,6 +104,7 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("reproduce", help="regenerate the paper's figures and table")
     rep.add_argument("--out", required=True, help="output folder")
     rep.add_argument("--quick", action="store_true", help="short runs, coarse bisection")
+    rep.add_argument("--docs", help="also rewrite DOCS/reproduction.md and DOCS/img/repro/")
     return parser
 
 
@@ -212,7 +213,7 @@ def cmd_bench(args) -> int:
 def cmd_reproduce(args) -> int:
     from .reproduce import reproduce
 
-    reproduce(args.out, quick=args.quick)
+    reproduce(args.out, quick=args.quick, docs_dir=args.docs)
     return 0
 
 

@@ -54,6 +54,7 @@ class Settings:
     lateral_bound: float = 100_000.0
     lateral_paper: float = 10_000.0
     lateral_tol: float = 100.0
+    onset_scan: int = 9  # push onsets spread over one step for the 10 kN leg length (0: none)
     leg_limit: float = 1.5  # [m] leg-length limit of the "realistic leg" variant
     leg_limit_bracket: tuple[float, float] = (0.0, 2000.0)
     leg_limit_tol: float = 5.0
@@ -78,35 +79,45 @@ class Settings:
         return cls(quick=True, fig7_duration=4.0, fig8_duration=4.0, fig9_duration=6.0,
                    fig9_push=(2.0, 4.0), limit_duration=6.0, limit_push=(1.0, 5.0),
                    down_bracket=(500.0, 1100.0), down_tol=40.0, down_speeds=(),
-                   lateral_tol=25_000.0, leg_limit_tol=250.0,
+                   lateral_tol=25_000.0, onset_scan=0, leg_limit_bracket=(0.0, 800.0), leg_limit_tol=100.0,
                    figure_speeds=(0.0, 5.0, 10.0, 15.0), threshold_speeds=(20.0, 25.0),
                    threshold_refine=0.0, speed_duration=2.0, fig12_duration=3.0,
                    bench_repeats=1, bench_duration=1.0, qp_crosscheck=False)
 
 
 def metric(ours: Any, paper: Any, unit: str, figure: str, definition: str, note: str = "",
-           reference: Any = None) -> dict:
+           reference: Any = None, at_least: bool = False, paper_survived: bool = False,
+           higher_is_fine: bool = False) -> dict:
     """One row of the table: our value beside the paper's (None where the paper gives none).
 
-    ``reference``: the value an independent implementation measured, where one is known.
+    ``reference``: the value an independent implementation measured, where one is known;
+    ``at_least``: ours is a lower bound (the search's upper end passed); ``paper_survived``: the
+    paper's value is a force it survived, not a limit (so any ours >= paper agrees);
+    ``higher_is_fine``: a rate where exceeding the paper's value is no disagreement.
     """
-    record = {"ours": _plain(ours), "paper": _plain(paper), "unit": unit, "figure": figure,
+    record = {"ours": plain(ours), "paper": plain(paper), "unit": unit, "figure": figure,
               "definition": definition, "note": note}
     if reference is not None:
-        record["reference"] = _plain(reference)
+        record["reference"] = plain(reference)
+    if at_least:
+        record["at_least"] = True
+    if paper_survived:
+        record["paper_survived"] = True
+    if higher_is_fine:
+        record["higher_is_fine"] = True
     return record
 
 
-def _plain(value: Any) -> Any:
-    """numpy scalars and arrays -> JSON-ready Python values."""
+def plain(value: Any) -> Any:
+    """numpy scalars and arrays -> JSON-ready Python values (non-finite floats -> None)."""
     if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
+        return {k: plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
+        return [plain(v) for v in value]
     if isinstance(value, np.ndarray):
-        return _plain(value.tolist())
+        return plain(value.tolist())
     if isinstance(value, (np.floating, float)):
-        return float(value)
+        return float(value) if math.isfinite(value) else None  # strict JSON: NaN -> null
     if isinstance(value, (np.integer, int)) and not isinstance(value, bool):
         return int(value)
     if isinstance(value, np.bool_):

@@ -21,7 +21,8 @@ def run_bench(settings: Settings, section: Section) -> None:
     rate = bench_loop("projection", settings.bench_repeats, settings.bench_duration)
     section.metrics["loop_ticks_per_s"] = metric(
         rate, PAPER_TICKS, "ticks/s", "Sec. V", what + "; template + projection (29) + simulator",
-        f"{rate / PAPER_TICKS:.0f} x the paper's Matlab/Simulink loop (other machine, other language).")
+        f"{rate / PAPER_TICKS:.0f} x the paper's Matlab/Simulink loop (other machine, other language).",
+        higher_is_fine=True)
     try:
         qp_rate = bench_loop("qp", settings.bench_repeats, settings.bench_duration)
     except Exception as exc:  # the QP layer is developed in parallel; report, do not hide
@@ -33,7 +34,7 @@ def run_bench(settings: Settings, section: Section) -> None:
         qp_rate, PAPER_TICKS, "ticks/s", "Sec. V",
         what + "; template + whole-body QP (ProxQP on Pinocchio) + simulator",
         f"{qp_rate / PAPER_TICKS:.1f} x real time at 1 kHz; the paper's loop had no QP "
-        "(it used the projection).")
+        "(it used the projection).", higher_is_fine=True)
 
 
 def run_qp_crosscheck(settings: Settings, section: Section, fig9_section: Section) -> None:

@@ -84,7 +84,7 @@ def run(settings: Settings, out_dir: Path) -> Section:
     section.metrics["cmp_steady_mm"] = metric(
         steady["range_mm"], 6.0, "mm", "Fig. 12", definition + "; last complete stance",
         f"x range {steady['x_mm']:.1f} mm, y range {steady['y_mm']:.1f} mm (fitted plan: "
-        f"{steady_plan:.1f} mm); {agreement(steady['range_mm'], 6.0, 0.15)} the paper (within 15 %). "
+        f"{steady_plan:.1f} mm); {agreement(steady['range_mm'], 6.0, 0.15)} the paper. "
         f"Our x range {agreement(steady['x_mm'], 4.2)} the independent implementation's 4.2 mm; "
         "the paper does not say along which axis it measured, and in steady running the y range "
         "(the sway) is the larger one.",

@@ -48,7 +48,10 @@ def run(settings: Settings, out_dir: Path) -> Section:
         f"The run {'completes' if result.summary['status'] == 'ok' else 'FALLS'}; the paper shows "
         "the profiles only. Peak |F_leg| "
         f"{section.details['peak_leg_force_N']:.0f} N, F_x from "
-        f"{section.details['peak_fx_backward_N']:.0f} to {section.details['peak_fx_forward_N']:.0f} N.")
+        f"{section.details['peak_fx_backward_N']:.0f} to {section.details['peak_fx_forward_N']:.0f} N. "
+        "The gait approaches its periodic orbit geometrically after the input stops changing "
+        "(the touch-down velocity is no boundary condition, see Fig. 9), so the last profiles "
+        "still differ slightly.")
     section.figures.append(plot(log, out_dir))
     return section
 
@@ -61,7 +64,7 @@ def plot(log: dict, out_dir: Path) -> Path:
     axes[0].plot(t, log["cmd_vel"][:, 0], color="k", ls="--", label="joystick $\\dot x$")
     axes[0].plot(t, log["com_vel"][:, 0], color="tab:purple", lw=0.9, label="CoM $\\dot x$")
     axes[0].set_ylabel("velocity [m/s]")
-    axes[0].legend(loc="upper right", ncol=2)
+    axes[0].legend(loc="lower left", ncol=2)
     for ax, i, name in zip(axes[1:], range(3), "xyz"):
         ax.plot(t, log["f_leg"][:, i], color=AXIS_COLORS[name], lw=0.8)
         ax.set_ylabel(f"$F_{{leg,{name}}}$ [N]")

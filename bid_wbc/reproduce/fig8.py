@@ -84,9 +84,10 @@ def run(settings: Settings, out_dir: Path) -> Section:
         "RMS over all touch-downs of |CoM_TD - (joystick position + sway offset)|",
         f"Paper: 'very accurate', larger while the input changes. Ours: max {d['td_error_max_mm']:.0f} mm; "
         f"RMS {d['td_error_changing_input_rms_mm']:.0f} mm over the {len(varying)} touch-downs whose "
-        f"preceding step saw a changing input, {d['td_error_constant_input_rms_mm']:.1f} mm over the "
-        f"{len(const)} with a constant input: the steering extrapolates constant commands (Sec. III-G), "
-        "as the paper says.")
+        "preceding step saw a changing input"
+        + (f", {d['td_error_constant_input_rms_mm']:.1f} mm over the {len(const)} with a constant input"
+           if len(const) else "")
+        + ": the steering extrapolates constant commands (Sec. III-G), as the paper says.")
     section.metrics["fig8_heading_error_rms_deg"] = metric(
         d["heading_error_rms_deg"], None, "deg", "Fig. 8",
         "RMS angle between the CoM's and the joystick's displacement over each two steps "
@@ -99,8 +100,8 @@ def run(settings: Settings, out_dir: Path) -> Section:
 def plot(log: dict, track: dict, params, out_dir: Path) -> Path:
     plt = setup_matplotlib()
     t = log["t"]
-    fig = plt.figure(figsize=(10.0, 7.5))
-    grid = fig.add_gridspec(3, 2, width_ratios=[1.0, 1.25])
+    fig = plt.figure(figsize=(10.5, 8.5))
+    grid = fig.add_gridspec(4, 2, width_ratios=[1.0, 1.3], height_ratios=[1.0, 1.0, 0.7, 1.0])
     top = fig.add_subplot(grid[:, 0])
     targets = np.array([sway_target(c, params.sway_offset) for c in track["crossings"]])
     top.plot(log["joystick_pos"][:, 0], log["joystick_pos"][:, 1], "k--", lw=1.0,
@@ -129,12 +130,9 @@ def plot(log: dict, track: dict, params, out_dir: Path) -> Path:
     cmd = log["cmd_vel"]
     moving = np.linalg.norm(cmd, axis=1) > 0.05
     path_dir = np.where(moving, log["joystick_yaw"] + np.arctan2(cmd[:, 1], cmd[:, 0]), np.nan)
-    speed = np.linalg.norm(log["com_vel"][:, :2], axis=1)
-    com_dir = np.where(speed > 0.3, np.arctan2(log["com_vel"][:, 1], log["com_vel"][:, 0]), np.nan)
-    ax_head.plot(t, np.degrees(log["joystick_yaw"]), color="0.5", lw=1.0, label="joystick heading $\\varphi$")
+    ax_head.plot(t, np.degrees(log["joystick_yaw"]), color="0.5", lw=1.0,
+                 label="joystick heading $\\varphi$")
     ax_head.plot(t, np.degrees(path_dir), "k--", lw=1.0, label="joystick path direction")
-    ax_head.plot(t, np.degrees(com_dir), color="tab:purple", lw=0.6, alpha=0.7,
-                 label="CoM velocity direction")
     if len(track["heading_t"]):
         pair_dir = []
         for c0, c1 in zip(track["crossings"][:-2], track["crossings"][2:]):
@@ -142,27 +140,30 @@ def plot(log: dict, track: dict, params, out_dir: Path) -> Path:
             if np.linalg.norm(d_joy) >= MIN_PAIR_DISTANCE:
                 d = c1.pos[:2] - c0.pos[:2]
                 pair_dir.append(math.degrees(math.atan2(d[1], d[0])))
-        ax_head.plot(track["heading_t"], pair_dir, ".", color="tab:red", ms=4,
-                     label="CoM two-step direction")
+        ax_head.plot(track["heading_t"], np.degrees(np.unwrap(np.radians(pair_dir))), "o",
+                     color="tab:purple", ms=3, label="CoM heading (two-step displacement)")
     ax_head.set_ylabel("heading [deg]")
-    ax_head.legend(loc="lower left", ncol=2)
+    ax_head.legend(loc="lower right", fontsize=7)
 
-    ax_err = fig.add_subplot(grid[2, 1], sharex=ax_pos)
+    ax_cmd = fig.add_subplot(grid[2, 1], sharex=ax_pos)
+    ax_cmd.plot(t, cmd[:, 0], color="tab:blue", lw=1.0, label="$\\dot x_{joy}$ [m/s]")
+    ax_cmd.plot(t, cmd[:, 1], color="tab:orange", lw=1.0, label="$\\dot y_{joy}$ [m/s]")
+    ax_cmd.plot(t, log["cmd_yaw_rate"], color="k", lw=1.0, ls="--",
+                label="$\\dot\\varphi_{joy}$ [rad/s]")
+    ax_cmd.set_ylabel("joystick input")
+    ax_cmd.legend(loc="upper right", ncol=3, fontsize=7)
+
+    ax_err = fig.add_subplot(grid[3, 1], sharex=ax_pos)
     norm = np.linalg.norm(track["error"], axis=1) * 1e3
     ch = track["changing"]
-    ax_err.plot(track["t"][ch], norm[ch], "o", color="tab:red", ms=4, label="input changing")
+    ax_err.plot(track["t"][ch], norm[ch], "o", color="tab:red", ms=4,
+                label="input changed during the step before")
     ax_err.plot(track["t"][~ch], norm[~ch], "o", color="tab:green", ms=4, label="input constant")
     ax_err.set_ylabel("|CoM$_{TD}$ - target| [mm]")
     ax_err.set_xlabel("time [s]")
-    ax_err2 = ax_err.twinx()
-    ax_err2.plot(t, cmd[:, 0], color="0.6", lw=0.8, ls=":", label="$\\dot x_{joy}$")
-    ax_err2.plot(t, cmd[:, 1], color="0.6", lw=0.8, ls="-.", label="$\\dot y_{joy}$")
-    ax_err2.plot(t, log["cmd_yaw_rate"], color="0.3", lw=0.8, ls="--", label="$\\dot\\varphi_{joy}$")
-    ax_err2.set_ylabel("joystick [m/s], [rad/s]")
-    ax_err2.grid(False)
-    lines = ax_err.get_legend_handles_labels()
-    lines2 = ax_err2.get_legend_handles_labels()
-    ax_err.legend(lines[0] + lines2[0], lines[1] + lines2[1], loc="upper right", ncol=2)
+    ax_err.legend(loc="upper right", fontsize=7)
+    for ax in (ax_pos, ax_head, ax_cmd):
+        ax.tick_params(labelbottom=False)
     fig.suptitle("Fig. 8: joystick tracking (varying input with turning, projection (29))")
     fig.tight_layout()
     return save_figure(fig, out_dir, "fig8_joystick_tracking.png")

@@ -100,6 +100,10 @@ def convergence(times: np.ndarray, states: np.ndarray, window: tuple[float, floa
             first_ok = 0 if len(above) == 0 else above[-1] + 1
             settle = float(t_k[inside][first_ok] - lo)
         out[f"{name}_settle_s"] = settle
+        # asymptotic contraction per step: median ratio of successive distances at the phase's end
+        tail = values[-5:]
+        ratios = tail[1:] / tail[:-1] if len(tail) > 1 and np.all(tail[:-1] > 0) else np.array([])
+        out[f"{name}_contraction"] = float(np.median(ratios)) if len(ratios) else float("nan")
     return out
 
 
@@ -135,6 +139,7 @@ def run(settings: Settings, out_dir: Path, progress=None) -> Section:
             "before_mm": conv["before_mm"], "during_mm": conv["during_mm"],
             "after_mm": conv["after_mm"],
             "during_settle_s": conv["during_settle_s"], "after_settle_s": conv["after_settle_s"],
+            "after_contraction_per_step": conv["after_contraction"],
             "final_to_unperturbed_mm": to_quiet,
             "pushed_cycle_offset_mm": offset,
         }
@@ -156,7 +161,11 @@ def run(settings: Settings, out_dir: Path, progress=None) -> Section:
         + ", ".join(f"{a} {detail[a]['final_to_unperturbed_mm']:.2g} mm" for a in AXES)
         + "; the pushed cycles lie "
         + ", ".join(f"{a} {detail[a]['pushed_cycle_offset_mm']:.0f} mm" for a in AXES)
-        + " from the unperturbed one.")
+        + " from the unperturbed one. The touch-down position (a boundary condition, (18)) is "
+        "dead-beat; the touch-down velocity is not a boundary condition and its error shrinks by "
+        "a factor of about "
+        + ", ".join(f"{detail[a]['after_contraction_per_step']:.2f} ({a})" for a in AXES)
+        + " per step after the release, the same with the template's force unprojected.")
     section.artifacts["logs"] = {a: logs[a].log for a in AXES}
     section.artifacts["window"] = window
     section.figures.append(plot({a: logs[a].log for a in AXES}, convergences, window, out_dir))

@@ -10,7 +10,12 @@ from __future__ import annotations
 
 from typing import Callable
 
+import numpy as np
+
+from ..analysis import phase_intervals
 from .common import Section, Settings, constant_run, metric
+
+STRIDE = 0.436  # [s] one step of the paper's gait (stance 0.15 s + flight), for the onset scan
 
 
 def probe(force_vector: Callable[[float], tuple[float, float, float]], settings: Settings,
@@ -102,11 +107,39 @@ def finish_downward(settings: Settings, section: Section) -> None:
         "speed or push timing, which move the limit.")
 
 
+def stance_leg_lengths(log: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Start time [s] and longest leg |CoM - foot| [m] of every stance."""
+    starts, lengths = [], []
+    for a, b in phase_intervals(log["phase"], 1):
+        leg = int(log["stance_leg"][a])
+        starts.append(float(log["t"][a]))
+        lengths.append(float(np.linalg.norm(log["com_pos"][a:b] - log["foot_pos"][a:b, leg],
+                                            axis=1).max()))
+    return np.array(starts), np.array(lengths)
+
+
 def run_lateral(settings: Settings, section: Section) -> None:
-    """Lateral bisection up to the bound and one run at the paper's 10 kN."""
+    """Lateral bisection up to the bound, one run at the paper's 10 kN (its longest leg, and the
+    leg length of steady pushed running) and, in full runs, the longest leg for push onsets
+    spread over one stride."""
     section.details["lateral"] = bisect(probe(lateral, settings), 0.0, settings.lateral_bound,
                                         settings.lateral_tol)
-    section.details["lateral_at_paper_force"] = probe(lateral, settings)(settings.lateral_paper)
+    result = constant_run(settings.limit_speed, settings.limit_duration,
+                          lateral(settings.lateral_paper), settings.limit_push)
+    starts, lengths = stance_leg_lengths(result.log)
+    t0, t1 = settings.limit_push
+    steady = lengths[(starts >= t0 + 0.5 * (t1 - t0)) & (starts < t1)]
+    section.details["lateral_at_paper_force"] = {
+        "force_N": settings.lateral_paper, "survived": result.summary["status"] == "ok",
+        "max_leg_length_m": float(result.summary["max_leg_length"]),
+        "steady_leg_length_m": float(np.median(steady)) if len(steady) else float("nan")}
+    scan = {}
+    for k in range(settings.onset_scan):
+        start = t0 + k * STRIDE / settings.onset_scan
+        res = constant_run(settings.limit_speed, start + 4.0, lateral(settings.lateral_paper),
+                           (start, start + 4.0))
+        scan[f"{start - t0:.3f}"] = float(res.summary["max_leg_length"])
+    section.details["lateral_onset_scan_max_leg_m"] = scan
 
 
 def run_lateral_leg_limit(settings: Settings, section: Section) -> None:
@@ -118,7 +151,11 @@ def run_lateral_leg_limit(settings: Settings, section: Section) -> None:
 def finish_lateral(settings: Settings, section: Section) -> None:
     res = section.details["lateral"]
     paper_run = section.details["lateral_at_paper_force"]
+    scan = section.details.get("lateral_onset_scan_max_leg_m", {})
     limited = section.details.get("lateral_leg_limited")
+    scan_txt = (f" Over {len(scan)} push onsets spread across one step the longest leg is "
+                f"{min(scan.values()):.0f}-{max(scan.values()):.0f} m (the first stances after the "
+                "onset are the longest);" if scan else "")
     bound_leg = res["limit_run"]["max_leg_length_m"]
     per_kn = paper_run["max_leg_length_m"] / (settings.lateral_paper / 1000.0)
     if res["survived_bound"]:
@@ -131,13 +168,15 @@ def finish_lateral(settings: Settings, section: Section) -> None:
         res["limit_N"], 10_000.0, "N", "Sec. IV",
         f"largest constant lateral (-y) force survived for {settings.limit_push[1] - settings.limit_push[0]:g} s "
         f"at {settings.limit_speed:g} m/s, bisection on [0, {settings.lateral_bound:.0f}] N",
-        text + " The paper reports 10,000 N as 'still running', a survived force, not a limit.")
+        text + " The paper reports 10,000 N as 'still running', a survived force, not a limit.",
+        at_least=res["survived_bound"], paper_survived=True)
     section.metrics["lateral_leg_length_max_m"] = metric(
         paper_run["max_leg_length_m"], 78.0, "m", "Sec. IV",
         f"longest stance leg |CoM - foot| under the paper's {settings.lateral_paper:.0f} N lateral force",
-        f"Ours {per_kn:.1f} m per kN ({bound_leg:.0f} m at the bound). Ours is shorter than the "
-        "paper's 78 m; the paper does not give the speed, push timing or where it measured, "
-        "and we have not found the cause.")
+        f"Ours {per_kn:.1f} m per kN ({bound_leg:.0f} m at the bound).{scan_txt} in steady pushed "
+        f"running the leg is about {paper_run['steady_leg_length_m']:.0f} m. Ours stays shorter "
+        "than the paper's 78 m; the paper does not give the speed, the push timing or how it "
+        "measured the leg, and we have not found the cause.")
     if limited is not None:
         section.metrics["lateral_force_leg_limited_N"] = metric(
             limited["limit_N"], None, "N", "Sec. IV (extra)",

@@ -145,7 +145,7 @@ def _analyse(stances: dict, settings: Settings, out_dir: Path) -> Section:
         "the force through the foot, |F| = F_z sqrt(1 + ((x - x_foot)/z)^2) keeps its mid-stance "
         f"maximum while v T_s / z_mid < 2 sqrt(2), i.e. v < {v_crit:.1f} m/s for z_mid = "
         f"{z_mid:.3f} m; the paper's 10 m/s may be read off its plot, where the top of |F_leg| "
-        "already flattens.")
+        "already flattens.", at_least=at_least)
     r = {f"{v:g}": stiff[v]["ratio"] for v in (v0, vmax)}
     r2 = {f"{v:g}": stiff[v]["r2"] for v in (v0, vmax)}
     section.metrics["fig10_stiffness_ratio"] = metric(
@@ -155,19 +155,23 @@ def _analyse(stances: dict, settings: Settings, out_dir: Path) -> Section:
         f"Paper: rather linear when slow, more and more degressive when fast. Ours: R^2 of a "
         f"linear fit {r2[f'{v0:g}']:.3f} at {v0:g} m/s, {r2[f'{vmax:g}']:.3f} at {vmax:g} m/s; "
         "the trend matches, but even the slowest stance is mildly degressive (F ~ t_s (T_s - t_s) "
-        "while the compression slows towards mid-stance).")
+        "while the compression slows towards mid-stance). Per speed (ratio / R^2): "
+        + ", ".join(f"{v:g} m/s {stiff[v]['ratio']:.2f} / {stiff[v]['r2']:.3f}"
+                    for v in figure_speeds[::max(1, len(figure_speeds) // 5)]
+                    + ([vmax] if figure_speeds[::max(1, len(figure_speeds) // 5)][-1] != vmax else []))
+        + ".")
     section.metrics["fig11_fz_spread_percent"] = metric(
         spread, 0.0, "%", "Fig. 11",
         "largest difference of F_z(t_s) between any speed and 0 m/s, in % of the peak F_z",
         "Paper: F_z equal for all speeds. With the projection (29) the closed loop changes the "
         "touch-down state slightly (and alternates between two nearly equal stances); with the "
         f"template's force applied unprojected the spread is {spread_direct:.1e} %.")
-    section.figures.extend(plot(ok, settings, peaks, tol, last_ok, out_dir))
+    section.figures.extend(plot(ok, settings, peaks, tol, last_ok, v_crit, out_dir))
     return section
 
 
 def plot(stances: dict, settings: Settings, peaks: dict, tol: float, last_ok: float,
-         out_dir: Path) -> list[Path]:
+         v_crit: float, out_dir: Path) -> list[Path]:
     plt = setup_matplotlib()
     import matplotlib as mpl
 
@@ -207,6 +211,8 @@ def plot(stances: dict, settings: Settings, peaks: dict, tol: float, last_ok: fl
                label=f"within {tol * 100:g} % of 0 m/s")
     ax.axvline(last_ok, color="tab:red", ls="--", lw=1.0, label=f"unchanged up to {last_ok:.1f} m/s")
     ax.axvline(10.0, color="0.5", ls=":", lw=1.0, label="paper: about 10 m/s")
+    ax.axvline(v_crit, color="tab:blue", ls="-.", lw=1.0,
+               label=f"elementary onset of growth {v_crit:.1f} m/s")
     ax.set_xlabel("running speed [m/s]")
     ax.set_ylabel("peak $|F_{leg}|$ [N]")
     ax.legend(loc="upper left")

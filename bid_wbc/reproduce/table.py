@@ -12,6 +12,8 @@ import math
 from pathlib import Path
 from typing import Any
 
+from .common import plain
+
 # (section title, figure files, metric keys, setup sentence)
 SECTIONS = [
     ("Fig. 7: force profiles", ["fig7_force_profiles.png"], ["fig7_periodic_force_change_N"],
@@ -20,9 +22,10 @@ SECTIONS = [
     ("Fig. 8: joystick tracking", ["fig8_joystick_tracking.png"],
      ["fig8_td_position_error_rms_mm", "fig8_heading_error_rms_deg"],
      "Scenario `fig8_joystick` (16 s of linearly interpolated joystick keyframes with turning). "
-     "Left: top view; right: x and y of the CoM and of the joystick's nominal path, headings "
-     "(joystick heading, direction of the nominal path, CoM velocity direction, CoM two-step "
-     "direction), and the CoM's distance from its touch-down target at every touch-down."),
+     "Left: top view; right: x and y of the CoM and of the joystick's nominal path; headings "
+     "(joystick heading, direction of the nominal path, CoM heading = direction of its "
+     "displacement over two steps, which cancels the sway); the joystick input; the CoM's "
+     "distance from its touch-down target at every touch-down."),
     ("Fig. 9: constant external forces", ["fig9_phase_plots.png"], ["limit_cycle_distance_mm"],
      "Scenarios `fig9_force_x|y|z`: 12 s at 1 m/s, -50 N in x, y or z from 4 s to 8 s. Left: "
      "phase plots in the paper's colours (perturbation inactive: stance green, flight blue; "
@@ -88,13 +91,15 @@ def fmt(value: Any) -> str:
     return str(value)
 
 
-def with_unit(value: Any, unit: str) -> str:
+def with_unit(value: Any, unit: str, at_least: bool = False) -> str:
     text = fmt(value)
+    if at_least and text != "-":
+        text = ">= " + text
     return text if text == "-" or unit in ("-", "") else f"{text} {unit}"
 
 
 def write_json(results: dict, path: Path) -> Path:
-    path.write_text(json.dumps(results, indent=2, allow_nan=True) + "\n")
+    path.write_text(json.dumps(plain(results), indent=2, allow_nan=False) + "\n")
     return path
 
 
@@ -102,8 +107,30 @@ def _cell(text: str) -> str:
     return text.replace("|", "\\|").replace("\n", " ")
 
 
+def verdict(m: dict, rel: float = 0.15) -> str:
+    """Short comparison of ours with the paper's number."""
+    ours, paper = m.get("ours"), m.get("paper")
+    if ours is None:
+        return "not measured (see note)"
+    if not isinstance(paper, (int, float)) or isinstance(paper, bool):
+        return "paper gives no number"
+    if not isinstance(ours, (int, float)):
+        return "see note"
+    if m.get("higher_is_fine") and ours >= paper:
+        return f"faster: {ours / paper:.1f} x the paper's"
+    if m.get("paper_survived") and ours >= paper:
+        return "consistent: survives the paper's force" + (" and the search's bound"
+                                                            if m.get("at_least") else "")
+    if paper == 0:
+        return "close to the paper's 0" if abs(ours) < 1.0 else "**differs** from the paper's 0"
+    ratio = ours / paper
+    if abs(ratio - 1.0) <= rel:
+        return f"matches (within {rel * 100:.0f} %)"
+    return f"**differs**: {ratio:.2f} x the paper"
+
+
 def summary_table(results: dict) -> list[str]:
-    lines = ["| Figure | Quantity | Paper | Ours | Note |", "|---|---|---|---|---|"]
+    lines = ["| Figure | Quantity | Paper | Ours | Comparison |", "|---|---|---|---|---|"]
     for _, _, keys, _ in SECTIONS:
         for key in keys:
             m = results.get(key)
@@ -113,8 +140,29 @@ def summary_table(results: dict) -> list[str]:
             if "reference" in m:
                 paper += f" (independent impl.: {with_unit(m['reference'], m['unit'])})"
             lines.append(f"| {m['figure']} | {_cell(LABELS.get(key, key))} | {_cell(paper)} | "
-                         f"{_cell(with_unit(m['ours'], m['unit']))} | {_cell(m['note'])} |")
+                         f"{_cell(with_unit(m['ours'], m['unit'], m.get('at_least', False)))} | "
+                         f"{_cell(verdict(m))} |")
     return lines
+
+
+def differences(results: dict, rel: float = 0.15) -> list[str]:
+    """Bullets for the metrics whose value is more than ``rel`` away from the paper's."""
+    bullets = []
+    for _, _, keys, _ in SECTIONS:
+        for key in keys:
+            m = results.get(key)
+            if not m or not isinstance(m.get("paper"), (int, float)) \
+                    or not isinstance(m.get("ours"), (int, float)):
+                continue
+            if verdict(m, rel).startswith("**differs**"):
+                ours, paper = m["ours"], m["paper"]
+                bullets.append(f"- **{LABELS.get(key, key)}**: ours "
+                               f"{with_unit(ours, m['unit'], m.get('at_least', False))}, "
+                               f"paper {with_unit(paper, m['unit'])}. {m['note']}")
+    if not bullets:
+        return []
+    return ([f"## Where ours differs from the paper (by more than {rel * 100:.0f} %)", ""]
+            + bullets + [""])
 
 
 def markdown(results: dict, image_prefix: str = "", title: str | None = None,
@@ -129,7 +177,9 @@ def markdown(results: dict, image_prefix: str = "", title: str | None = None,
     lines += [f"Generated by `bid-wbc reproduce` ({mode}) on {meta.get('date', '?')} in "
               f"{meta.get('wall_time_s', float('nan')):.0f} s on {meta.get('machine', '?')}. "
               f"Pipeline: {meta.get('pipeline', '')}.", ""]
-    lines += ["## Summary", ""] + summary_table(results) + [""]
+    lines += ["## Summary", "", "Each quantity's definition and, where ours differs, the reason "
+              "are given in the sections below the table.", ""] + summary_table(results) + [""]
+    lines += differences(results)
     for title_, images, keys, setup in SECTIONS:
         lines += [f"## {title_}", "", setup, ""]
         for image in images:
@@ -140,7 +190,8 @@ def markdown(results: dict, image_prefix: str = "", title: str | None = None,
             if not m:
                 continue
             lines.append(f"- **{LABELS.get(key, key)}** (`{key}`): ours "
-                         f"{with_unit(m['ours'], m['unit'])}, paper {with_unit(m['paper'], m['unit'])}. "
+                         f"{with_unit(m['ours'], m['unit'], m.get('at_least', False))}, "
+                         f"paper {with_unit(m['paper'], m['unit'])}. "
                          f"Definition: {m['definition']}. {m['note']}")
         lines.append("")
     lines += ["## JSON", "",
