@@ -172,16 +172,9 @@ def cmd_run(args) -> int:
 
 
 def cmd_view(args) -> int:
-    from .log import load_log
+    from .viz import load_log, replay, start_server, write_html
 
-    path = Path(args.log)
-    if not path.is_file():
-        raise ConfigError("log", str(path), "no such file")
-    try:
-        log = load_log(path)
-    except (OSError, ValueError) as exc:
-        raise ConfigError("log", str(path), f"not a log.npz ({exc})") from None
-    from .viz import replay, start_server, write_html
+    log = load_log(Path(args.log))  # checks the keys and shapes
 
     if args.html:
         write_html(log, args.html, mass=args.mass)

@@ -62,5 +62,5 @@ def save_log(log: dict[str, np.ndarray], path: str | Path) -> Path:
 
 def load_log(path: str | Path) -> dict[str, np.ndarray]:
     """Read a ``log.npz`` written by :func:`save_log`."""
-    with np.load(Path(path)) as data:
+    with np.load(Path(path), allow_pickle=False) as data:
         return {name: data[name] for name in data.files}

@@ -16,6 +16,8 @@ def swing_position(lift_pos: np.ndarray, target: np.ndarray, t_lift: float, t_la
     duration = t_land - t_lift
     s = 1.0 if duration <= 0.0 else min(max((t - t_lift) / duration, 0.0), 1.0)
     blend = s * s * s * (10.0 + s * (-15.0 + 6.0 * s))  # minimum-jerk quintic
-    foot = lift_pos + (target - lift_pos) * blend
-    foot[2] = z_floor + (target[2] - z_floor) * blend + 16.0 * lift_height * s * s * (1.0 - s) ** 2
-    return foot
+    x0, y0 = float(lift_pos[0]), float(lift_pos[1])
+    x1, y1, z1 = float(target[0]), float(target[1]), float(target[2])
+    lift = 16.0 * lift_height * s * s * (1.0 - s) ** 2
+    return np.array((x0 + (x1 - x0) * blend, y0 + (y1 - y0) * blend,
+                     z_floor + (z1 - z_floor) * blend + lift))

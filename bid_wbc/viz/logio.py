@@ -24,6 +24,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..log import load_log as read_log
+
 import numpy as np
 
 from ..errors import BidError, ConfigError
@@ -79,8 +81,10 @@ def load_log(path) -> dict:
     path = Path(path)
     if not path.is_file():
         raise LogFormatError("log path", str(path), "an existing .npz file written by `bid-wbc run`")
-    with np.load(path, allow_pickle=False) as data:
-        log = {key: data[key] for key in data.files}
+    try:
+        log = read_log(path)
+    except (OSError, ValueError) as exc:
+        raise LogFormatError("log path", str(path), f"a .npz file written by `bid-wbc run` ({exc})") from None
     validate_log(log)
     return log
 
