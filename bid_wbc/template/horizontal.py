@@ -43,6 +43,12 @@ class CmpNodes:
         self.pos_rows = position_rows(self.times)  # (n, 6)
         self.acc_rows = acceleration_rows(self.times)  # (n, 6)
         self.stacked_rows = np.vstack((self.pos_rows, self.acc_rows))
+        # rows of (19) on [p3, p4, p5] that depend on T_s only: t_chiddot(T_s) and the position
+        # and velocity rows at T_s (the (18) row is position + T_f velocity)
+        T = stance_time
+        self.end_acc_tail = (6.0 * T, 12.0 * T**2, 20.0 * T**3)
+        self.end_acc_tail_norm2 = sum(a * a for a in self.end_acc_tail)
+        self.end_pos_vel_tail = ((T**3, 3.0 * T**2), (T**4, 4.0 * T**3), (T**5, 5.0 * T**4))
         # columns t^T(T_s) and t_dot^T(T_s): take-off position and velocity of a plan
         self.end_rows = np.column_stack((position_rows([stance_time])[0],
                                          velocity_rows([stance_time])[0]))
@@ -63,15 +69,6 @@ class HorizontalPlan(NamedTuple):
     coeffs: np.ndarray
     cmp_mean: np.ndarray
     cmp_rms: np.ndarray
-
-
-def reduced_boundary_matrix(stance_time: float, flight_time: float) -> np.ndarray:
-    """Rows of (19) acting on [p3, p4, p5] after p0, p1, p2 are fixed by the first three BCs."""
-    T, Tf = stance_time, flight_time
-    return np.array([
-        [6.0 * T, 12.0 * T**2, 20.0 * T**3],  # chiddot(T_s) = 0
-        [T**3 + 3.0 * Tf * T**2, T**4 + 4.0 * Tf * T**3, T**5 + 5.0 * Tf * T**4],  # (18)
-    ])
 
 
 def plan_horizontal(pos_td: np.ndarray, vel_td: np.ndarray, target_td2: np.ndarray,
@@ -98,9 +95,10 @@ def focus_horizontal(pos_td, vel_td, target_td2, flight_time: float, z_coeffs: n
     """
     T, Tf = nodes.stance_time, flight_time
     # reduced system (19) on [p3, p4, p5]: rows a0 (chiddot(T_s) = 0) and a1 ((18)), in scalars
-    a00, a01, a02 = 6.0 * T, 12.0 * T**2, 20.0 * T**3
-    a10, a11, a12 = T**3 + 3.0 * Tf * T**2, T**4 + 4.0 * Tf * T**3, T**5 + 5.0 * Tf * T**4
-    g00 = a00 * a00 + a01 * a01 + a02 * a02
+    a00, a01, a02 = nodes.end_acc_tail
+    (b0, c0), (b1, c1), (b2, c2) = nodes.end_pos_vel_tail
+    a10, a11, a12 = b0 + Tf * c0, b1 + Tf * c1, b2 + Tf * c2
+    g00 = nodes.end_acc_tail_norm2
     g01 = a00 * a10 + a01 * a11 + a02 * a12
     g11 = a10 * a10 + a11 * a11 + a12 * a12
     det = g00 * g11 - g01 * g01
@@ -119,9 +117,9 @@ def focus_horizontal(pos_td, vel_td, target_td2, flight_time: float, z_coeffs: n
     # (z - z_floor) / (zddot + g) times t_chiddot^T p equals zeta(t_s) (12 p4 + 20 p5 (t_s + T_s))
     # with zeta = (z - z_floor) / (12 p4_z) (both accelerations share the factor t_s (t_s - T_s)).
     # Columns: the CMP of p3, p4, p5 (phi3, phi4, phi5), of p0 (1) and of p1 (t_s).
-    k = 1.0 / (12.0 * float(z_coeffs[4]))
-    z0, z1, z2, z3, z4 = ((float(z_coeffs[0]) - z_floor) * k, float(z_coeffs[1]) * k,
-                          float(z_coeffs[2]) * k, float(z_coeffs[3]) * k, float(z_coeffs[4]) * k)
+    p0z, p1z, p2z, p3z, p4z = (float(c) for c in z_coeffs[:5])
+    k = 1.0 / (12.0 * p4z)
+    z0, z1, z2, z3, z4 = (p0z - z_floor) * k, p1z * k, p2z * k, p3z * k, p4z * k
     c5 = 20.0 * T
     phi = np.array([
         [0.0, -12.0 * z0, -c5 * z0, 1.0, 0.0],

@@ -17,9 +17,10 @@ from ..errors import NoPlanError
 
 
 class VerticalPlan(NamedTuple):
-    """A planned vertical stance: ``coeffs`` (6,) of z(t_s) [m] (p5 = 0), take-off state."""
+    """A planned vertical stance: ``coeffs``, the six coefficients of z(t_s) [m] as floats
+    (p5 = 0), and the take-off state [m], [m/s]."""
 
-    coeffs: np.ndarray
+    coeffs: tuple[float, float, float, float, float, float]
     z_takeoff: float
     zdot_takeoff: float
 
@@ -56,7 +57,7 @@ def plan_vertical(z_td: float, zdot_td: float, stance_time: float, z_apex_des: f
     """Vertical stance polynomial p_z = p_z,0 + r_z p~_z (9) meeting (8) and the apex (15)."""
     T = stance_time
     p_tilde = free_parameter(zdot_td, z_td, T, z_apex_des, gravity)
-    coeffs = np.array([z_td, zdot_td, -0.5 * gravity, -2.0 * T * p_tilde, p_tilde, 0.0])  # (9)
+    coeffs = (z_td, zdot_td, -0.5 * gravity, -2.0 * T * p_tilde, p_tilde, 0.0)  # (9)
     z_to = z_td + zdot_td * T - 0.5 * gravity * T * T - p_tilde * T**4  # (12)
     zdot_to = zdot_td - gravity * T - 2.0 * p_tilde * T**3  # (13)
     return VerticalPlan(coeffs, z_to, zdot_to)
