@@ -18,18 +18,18 @@ def test_wheel_ships_and_finds_the_data(tmp_path):
     for shipped in ["controllers/paper.toml", "robots/point_mass_biped/robot.toml",
                     "robots/point_mass_biped/robot.urdf", "examples/scenarios/default.toml"]:
         assert any(n.endswith("share/bid-wbc/" + shipped) for n in names), shipped
-    # install it (without dependencies: the resource lookup needs only the standard library)
+    # install it into a fresh venv with that venv's own pip (never the running environment's,
+    # which would uninstall the developer's editable install); no dependencies are needed: the
+    # resource lookup uses only the standard library
     venv = tmp_path / "venv"
-    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True, timeout=120)
-    site = subprocess.run([str(venv / "bin" / "python"), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-                          check=True, capture_output=True, text=True).stdout.strip()
-    subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-index",
-                    "--prefix", str(venv), str(wheel)], check=True, capture_output=True, timeout=300)
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300)
+    subprocess.run([str(venv / "bin" / "python"), "-m", "pip", "install", "-q", "--no-deps",
+                    "--no-index", str(wheel)], check=True, capture_output=True, timeout=300)
     probe = ("from bid_wbc.resources import resolve, data_dir;"
              "print(resolve('controllers', 'paper')); print(resolve('robots', 'point_mass_biped'));"
              "print(resolve('scenarios', 'default')); print(data_dir('robots'))")
     out = subprocess.run([str(venv / "bin" / "python"), "-c", probe], cwd=tmp_path, check=True,
-                         capture_output=True, text=True, env={"PYTHONPATH": site}).stdout.split()
+                         capture_output=True, text=True, env={}).stdout.split()
     assert len(out) == 4
     for line in out:
         assert line.startswith(str(venv)), line  # found in the install, not in the checkout
