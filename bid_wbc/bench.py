@@ -15,22 +15,40 @@ from .scenario import load_scenario
 from .template import BidPlanner, Joystick
 
 
-def bench_replan(samples: int = 2000, batch: int = 20) -> float:
-    """Median time [us] of one flight-tick replan: touch-down prediction and both previewed
-    stances (vertical, x and y with force focusing), plus the swing references."""
+def _flight_planner() -> tuple[BidPlanner, np.ndarray, np.ndarray]:
     params = load_controller("paper").template
     joystick = Joystick()
     joystick.command((2.0, 0.0), 0.3)
     planner = BidPlanner(params, 1e-3, joystick)
-    pos, vel = np.array([0.0, 0.0, 1.08]), np.array([2.0, 0.1, 0.5])  # ascending flight
+    return planner, np.array([0.0, 0.0, 1.08]), np.array([2.0, 0.1, 0.5])  # ascending flight
+
+
+def _median_us(call, samples: int, batch: int) -> float:
     times = []
     for _ in range(max(samples // batch, 5)):
         start = time.perf_counter()
         for _ in range(batch):
-            planner.machine.flight_ticks = 0
-            planner.step(0.0, pos, vel)
+            call()
         times.append((time.perf_counter() - start) / batch * 1e6)
     return statistics.median(times)
+
+
+def bench_replan(samples: int = 2000, batch: int = 20) -> float:
+    """Median time [us] of one flight-tick replan (:meth:`BidPlanner.replan_flight`):
+    touch-down prediction and both previewed stances (vertical, x and y with force focusing)."""
+    planner, pos, vel = _flight_planner()
+    return _median_us(lambda: planner.replan_flight(0.0, pos, vel), samples, batch)
+
+
+def bench_planner_step(samples: int = 2000, batch: int = 20) -> float:
+    """Median time [us] of a whole flight tick of the template (:meth:`BidPlanner.step`): the
+    replan plus phase machine, swing-foot references and the output."""
+    planner, pos, vel = _flight_planner()
+
+    def tick():
+        planner.machine.flight_ticks = 0
+        planner.step(0.0, pos, vel)
+    return _median_us(tick, samples, batch)
 
 
 def bench_loop(tracker: str, repeats: int = 3, duration: float | None = None) -> float:
@@ -59,6 +77,7 @@ def run_benchmarks(quick: bool = False) -> dict:
     duration = 2.0 if quick else None
     results = {
         "replan_us": bench_replan(200 if quick else 4000),
+        "planner_step_us": bench_planner_step(200 if quick else 4000),
         "loop_ticks_per_s": bench_loop("projection", repeats, duration),
     }
     try:

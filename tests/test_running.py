@@ -165,3 +165,22 @@ def test_other_control_periods_run():
     assert all(stop - start == 75 for start, stop in stances)
     apexes = flight_apexes(run.log, G)
     assert np.max(np.abs(apexes[2:] - 1.1)) < 1e-3
+
+
+def test_flight_replanning_follows_a_push_and_is_steady_without_one():
+    """Continuous replanning (Sec. III-F): in an unperturbed flight the next foot target stays
+    put; under a push it moves on every flight tick."""
+    base = cached_run("projection", 8.0).log
+    pushed = cached_run("projection", 8.0, 2.0, 0.0, 0.0, ((0.0, 200.0, 0.0), 4.0, 4.3)).log
+    for log, moving in ((base, False), (pushed, True)):
+        flights = [f for f in phase_intervals(log["phase"], 0)
+                   if log["t"][f.start] > 4.0 and f.stop - f.start > 50][:1]
+        start, stop = flights[0]
+        target = log["foot_targets"][start:stop, 0, 1]  # lateral coordinate of the next target
+        steps = np.abs(np.diff(target))
+        if moving:
+            pushed_ticks = log["f_ext"][start + 1:stop, 1] > 0
+            assert np.count_nonzero(pushed_ticks) > 20
+            assert np.all(steps[pushed_ticks] > 1e-7)
+        else:
+            assert np.max(steps) < 1e-9

@@ -95,6 +95,16 @@ class BidPlanner:
         pos, vel = plan.next_touchdown_state(self.params.gravity)
         return self._plan(other_leg(plan.leg), plan.t_next_touchdown, pos, vel, t_now)
 
+    def replan_flight(self, t: float, com_pos: np.ndarray,
+                      com_vel: np.ndarray) -> tuple[StancePlan, StancePlan]:
+        """The flight-tick replan (Sec. III-F): predict the touch-down from the current state
+        (3)-(7), plan the next stance, predict its take-off and flight, plan the one after."""
+        p = self.params
+        td = predict_touchdown(com_pos, com_vel, p.z_floor, p.touchdown_height, p.apex_td_min,
+                               p.gravity)
+        first = self._plan(self.machine.next_leg, t + td.dt_touchdown, td.pos, td.vel, t)
+        return first, self._next_after(first, t)
+
     def step(self, t: float, com_pos: np.ndarray, com_vel: np.ndarray) -> TemplateOutput:
         """Plan the tick starting at time ``t`` [s] from the measured CoM state.
 
@@ -123,13 +133,11 @@ class BidPlanner:
             t_end = min(t_s + self.dt, p.stance_time)
             f_com = p.mass * stance.mean_com_acceleration(t_s, t_end, self.dt)
             first = self._next_after(stance, t)
+            second = self._next_after(first, t)
         else:
             stance = None
-            td = predict_touchdown(com_pos, com_vel, p.z_floor, p.touchdown_height,
-                                   p.apex_td_min, p.gravity)
-            first = self._plan(machine.next_leg, t + td.dt_touchdown, td.pos, td.vel, t)
+            first, second = self.replan_flight(t, com_pos, com_vel)
             f_com = self.gravity_force.copy()  # no leg force in flight
-        second = self._next_after(first, t)
 
         foot_refs = np.empty((2, 3))
         for plan in (first, second):
