@@ -143,3 +143,21 @@ def test_leg_length_limit_ends_the_run():
     lengths = np.linalg.norm(result.log["com_pos"] - result.log["foot_pos"][
         np.arange(result.summary["ticks"]), np.maximum(result.log["stance_leg"], 0)], axis=1)
     assert np.all(lengths[result.log["stance_leg"] >= 0] <= 3.0 + 1e-9)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_random_joystick_and_pushes_never_leave_nan(seed):
+    """Random (seeded) joystick schedules and pushes, both pipelines: the run ends "ok" or
+    "fell" with a reason, and the log is finite."""
+    rng = np.random.default_rng(seed)
+    times = np.sort(rng.uniform(0.0, 3.0, 5))
+    frames = np.column_stack((np.r_[0.0, times], rng.uniform(-4, 6, 6), rng.uniform(-2, 2, 6),
+                              rng.uniform(-2, 2, 6)))
+    pushes = tuple(ForceWindow(tuple(rng.uniform(-800, 800, 3)), t0, t0 + rng.uniform(0.05, 0.8))
+                   for t0 in rng.uniform(0.0, 3.0, 2))
+    scenario = Scenario(duration=3.0, joystick=JoystickSchedule(frames, "linear"), pushes=pushes)
+    for tracker in ("qp", "projection"):
+        result = simulate("paper", scenario, RunOptions(tracker=tracker))
+        assert result.summary["status"] in ("ok", "fell")
+        assert (result.summary["status"] == "ok") == (result.summary["reason"] == "")
+        assert_finite_log(result.log)
