@@ -20,7 +20,7 @@ from .horizontal import CmpNodes
 from .phase import Phase, PhaseMachine, other_leg
 from .polynomials import position_rows
 from .stance import StancePlan, plan_stance
-from .steering import LEFT, RIGHT, Joystick, sway_sign
+from .steering import LEFT, RIGHT, Joystick
 from .swing import swing_position
 
 
@@ -66,19 +66,11 @@ class BidPlanner:
         leg = LEFT if params.first_stance_leg == "left" else RIGHT
         self.machine = PhaseMachine(dt=dt, stance_time=params.stance_time, next_leg=leg)
         self.stance: StancePlan | None = None
-        if foot_start is None:
-            foot_start = self._feet_under(joystick.pos, joystick.yaw)
+        if foot_start is None:  # both feet on the floor beside the nominal path, sway to each side
+            foot_start = [np.append(joystick.touchdown_target(0.0, leg, params.sway_offset),
+                                    params.z_floor) for leg in (LEFT, RIGHT)]
         self.lift_pos = np.array(foot_start, dtype=float).reshape(2, 3)
         self.lift_time = np.array([t0, t0])
-
-    def _feet_under(self, pos_xy: np.ndarray, yaw: float) -> np.ndarray:
-        """Both feet on the floor beside ``pos_xy``, the sway offset to each side."""
-        feet = np.zeros((2, 3))
-        for leg in (LEFT, RIGHT):
-            off = sway_sign(leg) * self.params.sway_offset
-            feet[leg] = [pos_xy[0] - np.sin(yaw) * off, pos_xy[1] + np.cos(yaw) * off,
-                         self.params.z_floor]
-        return feet
 
     def _target(self, t_now: float):
         joystick, sway = self.joystick, self.params.sway_offset
