@@ -15,12 +15,14 @@ Implementation notes (DESIGN pitfalls 1 and 2):
   (``template.cmp_nodes``).  For a planned stance f_chi / f_z is linear in t_s (both
   accelerations carry the factor t_s (t_s - T_s)), so chi_int(t_s) is a quintic whose value at
   t_s = 0 and T_s is the analytic limit of the 0/0 in (21).  The sums are therefore computed as
-  quadratic forms phi^T H phi with the node moment matrix H = sum_k w_k t(t_k) t(t_k)^T
+  quadratic forms a^T H b with the node moment matrix H = sum_k w_k t(t_k) t(t_k)^T
   precomputed once: the same numbers as evaluating (21) node by node, at a fraction of the cost;
   from n = 6 nodes on they equal the exact integrals.
-* Any particular solution and any scaling of the null-space vector give the same optimum; we
-  use the minimum-norm particular solution of the reduced 2x3 system, which equals (10)
-  restricted to [p3, p4, p5], and its cross-product null vector (equivalent to (11)).
+* Any particular solution and any scaling of the null-space vector of (19) give the same
+  optimum, so instead of the pseudo-inverse (10) and the vector (11) the solution set is written
+  with (p4, p5) after eliminating p0..p3, and (18) is used to eliminate p4: the remaining free
+  parameter p5 is a rescaled p~_chi.  A test compares the result with (10), (11), (26), (27)
+  taken literally.
 """
 from __future__ import annotations
 
@@ -43,12 +45,6 @@ class CmpNodes:
         self.pos_rows = position_rows(self.times)  # (n, 6)
         self.acc_rows = acceleration_rows(self.times)  # (n, 6)
         self.stacked_rows = np.vstack((self.pos_rows, self.acc_rows))
-        # rows of (19) on [p3, p4, p5] that depend on T_s only: t_chiddot(T_s) and the position
-        # and velocity rows at T_s (the (18) row is position + T_f velocity)
-        T = stance_time
-        self.end_acc_tail = (6.0 * T, 12.0 * T**2, 20.0 * T**3)
-        self.end_acc_tail_norm2 = sum(a * a for a in self.end_acc_tail)
-        self.end_pos_vel_tail = ((T**3, 3.0 * T**2), (T**4, 4.0 * T**3), (T**5, 5.0 * T**4))
         # columns t^T(T_s) and t_dot^T(T_s): take-off position and velocity of a plan
         self.end_rows = np.column_stack((position_rows([stance_time])[0],
                                          velocity_rows([stance_time])[0]))
@@ -60,6 +56,8 @@ class CmpNodes:
         # node moments H[i, j] = sum_k w_k t_k^(i + j): sums over the nodes of products of two
         # quintics a(t), b(t) are a^T H b (exact integrals / T_s for n >= 6 Gauss nodes)
         self.moments = self.pos_rows.T @ (self.pos_rows * self.weights[:, None])
+        self.t_mean = float(self.moments[0, 1])  # mean of t_s over the nodes
+        self.t_var = float(self.moments[1, 1]) - self.t_mean**2
 
 
 class HorizontalPlan(NamedTuple):
@@ -80,89 +78,60 @@ def plan_horizontal(pos_td: np.ndarray, vel_td: np.ndarray, target_td2: np.ndarr
     return HorizontalPlan(np.array(coeffs), np.array(cmp_mean), np.array(cmp_rms))
 
 
-def focus_horizontal(pos_td, vel_td, target_td2, flight_time: float, z_coeffs: np.ndarray,
+def focus_horizontal(pos_td, vel_td, target_td2, flight_time: float, z_coeffs,
                      nodes: CmpNodes, z_floor: float) -> tuple[list, list, list]:
     """Plan x(t_s), y(t_s) of one stance, eqs. (18)-(27).
 
     ``pos_td``, ``vel_td``: horizontal CoM touch-down state (2,) [m], [m/s];
     ``target_td2``: desired CoM position (2,) at the next touch-down [m];
-    ``flight_time``: T_f of the flight after this stance [s]; ``z_coeffs`` (6,): vertical plan.
-    Returns the coefficient rows of x and y, the mean CMP and its RMS deviation as plain floats.
+    ``flight_time``: T_f of the flight after this stance [s]; ``z_coeffs``: the six coefficients
+    of the vertical plan.  Returns the coefficient rows of x and y, the mean CMP and its RMS
+    deviation, as plain floats.
 
-    With p0, p1 fixed and p2 = 0, p_chi = [chi_TD, chidot_TD, 0, rhs_chi u + p~_chi r] where u is
-    the minimum-norm solution of the reduced system (19) for right-hand side [0, 1] and r its
-    null vector; the CMP (21) is then chi_TD + chidot_TD t_s + rhs_chi d_u(t_s) + p~ d_r(t_s).
+    The first three BCs of (19) fix p0 = chi_TD, p1 = chidot_TD, p2 = 0, and chiddot(T_s) = 0
+    gives p3 = -2 T_s p4 - (10/3) T_s^2 p5.  The stance is then parameterised by (p4, p5): the
+    next-touch-down condition (18) reads alpha4 p4 + alpha5 p5 = rhs, and the CMP (21) is
+    chi_TD + chidot_TD t_s + p4 A(t_s) + p5 B(t_s) with quintics A, B that depend on the vertical
+    plan only.  Eliminating p4 leaves the one free parameter of (20) (p5 here, a rescaling of
+    p~_chi), and the minimum of the quadratic (25) is taken in closed form (27).
     """
     T, Tf = nodes.stance_time, flight_time
-    # reduced system (19) on [p3, p4, p5]: rows a0 (chiddot(T_s) = 0) and a1 ((18)), in scalars
-    a00, a01, a02 = nodes.end_acc_tail
-    (b0, c0), (b1, c1), (b2, c2) = nodes.end_pos_vel_tail
-    a10, a11, a12 = b0 + Tf * c0, b1 + Tf * c1, b2 + Tf * c2
-    g00 = nodes.end_acc_tail_norm2
-    g01 = a00 * a10 + a01 * a11 + a02 * a12
-    g11 = a10 * a10 + a11 * a11 + a12 * a12
-    det = g00 * g11 - g01 * g01
-    u0, u1, u2 = ((a10 * g00 - a00 * g01) / det, (a11 * g00 - a01 * g01) / det,
-                  (a12 * g00 - a02 * g01) / det)  # (10) restricted to [p3, p4, p5]
-    n0, n1, n2 = a01 * a12 - a02 * a11, a02 * a10 - a00 * a12, a00 * a11 - a01 * a10  # a0 x a1
-    norm = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
-    n0, n1, n2 = n0 / norm, n1 / norm, n2 / norm  # r_chi of (11), unit length
-
-    # right-hand side of (18) after moving the fixed coefficients p0 = chi_TD, p1 = chidot_TD over
-    px, py, vx, vy = float(pos_td[0]), float(pos_td[1]), float(vel_td[0]), float(vel_td[1])
-    rx = float(target_td2[0]) - px - vx * (T + Tf)
-    ry = float(target_td2[1]) - py - vy * (T + Tf)
-
-    # CMP basis functions (21) as polynomials in t_s: for a planned stance the lever
-    # (z - z_floor) / (zddot + g) times t_chiddot^T p equals zeta(t_s) (12 p4 + 20 p5 (t_s + T_s))
-    # with zeta = (z - z_floor) / (12 p4_z) (both accelerations share the factor t_s (t_s - T_s)).
-    # Columns: the CMP of p3, p4, p5 (phi3, phi4, phi5), of p0 (1) and of p1 (t_s).
+    # f_chi / f_z = (12 p4 + 20 p5 (t_s + T_s)) / (12 p4_z) for planned stances (both accelerations
+    # carry t_s (t_s - T_s)), so (21) is chi - zeta (12 p4 + 20 p5 (t_s + T_s)) with the quartic
+    # zeta = (z - z_floor) / (12 p4_z)
     p0z, p1z, p2z, p3z, p4z = (float(c) for c in z_coeffs[:5])
     k = 1.0 / (12.0 * p4z)
     z0, z1, z2, z3, z4 = (p0z - z_floor) * k, p1z * k, p2z * k, p3z * k, p4z * k
-    c5 = 20.0 * T
-    phi = np.array([
-        [0.0, -12.0 * z0, -c5 * z0, 1.0, 0.0],
-        [0.0, -12.0 * z1, -c5 * z1 - 20.0 * z0, 0.0, 1.0],
-        [0.0, -12.0 * z2, -c5 * z2 - 20.0 * z1, 0.0, 0.0],
-        [1.0, -12.0 * z3, -c5 * z3 - 20.0 * z2, 0.0, 0.0],
-        [0.0, 1.0 - 12.0 * z4, -c5 * z4 - 20.0 * z3, 0.0, 0.0],
-        [0.0, 0.0, 1.0 - 20.0 * z4, 0.0, 0.0],
-    ])
-    # discretised means and mean squares (22), (25): sums over the nodes of the weighted products,
-    # precomputed as the node moment matrix H = V^T W V of the monomials
-    G = (phi.T @ (nodes.moments @ phi)).tolist()
-    m = G[3][:3]  # e^T of (22) on [p3, p4, p5]
-    t_mean = G[3][4]
-    u = (u0, u1, u2)
-    r = (n0, n1, n2)
-    mean_u = m[0] * u0 + m[1] * u1 + m[2] * u2
-    mean_r = m[0] * n0 + m[1] * n1 + m[2] * n2
-    # M of (25) on the deviations k^T of (23): covariances of d_u, d_r and t_s
-    uu = ur = rr = 0.0
-    for i in range(3):
-        row = G[i]
-        cu = row[0] * u0 + row[1] * u1 + row[2] * u2 - m[i] * mean_u
-        cr = row[0] * n0 + row[1] * n1 + row[2] * n2 - m[i] * mean_r
-        uu += u[i] * cu
-        ur += u[i] * cr
-        rr += r[i] * cr
-    trow = G[4]
-    tu = trow[0] * u0 + trow[1] * u1 + trow[2] * u2 - t_mean * mean_u
-    tr = trow[0] * n0 + trow[1] * n1 + trow[2] * n2 - t_mean * mean_r
-    tt = trow[4] - t_mean * t_mean
+    cmp_a = (-12.0 * z0, -12.0 * z1, -12.0 * z2, -2.0 * T - 12.0 * z3, 1.0 - 12.0 * z4, 0.0)
+    cmp_b = (-20.0 * T * z0, -20.0 * (T * z1 + z0), -20.0 * (T * z2 + z1),
+             -10.0 / 3.0 * T * T - 20.0 * (T * z3 + z2), -20.0 * (T * z4 + z3), 1.0 - 20.0 * z4)
+    # discretised means and mean squares (22), (25): sums over the Gauss nodes, written with the
+    # node moment matrix H = sum_k w_k t(t_k) t(t_k)^T (row 0: means, row 1: products with t_s)
+    basis = np.array((cmp_a, cmp_b))
+    moments = basis @ nodes.moments  # (2, 6)
+    (aa, ab), (_, bb) = (moments @ basis.T).tolist()
+    (mean_a, t_a), (mean_b, t_b) = moments[:, :2].tolist()
+    t_mean, tt = nodes.t_mean, nodes.t_var
+    # covariances k^T of (23) between t_s, A and B
+    k_aa, k_ab, k_bb = aa - mean_a * mean_a, ab - mean_a * mean_b, bb - mean_b * mean_b
+    k_ta, k_tb = t_a - t_mean * mean_a, t_b - t_mean * mean_b
 
-    coeffs, cmp_mean, cmp_rms = [], [], []  # plain floats: the caller assembles arrays once
-    for p0, p1, rhs in ((px, vx, rx), (py, vy, ry)):
-        # (25): alpha = <r, r>, beta = 2 <p_0, r>, gamma = <p_0, p_0> on the CMP deviations
-        beta_half = p1 * tr + rhs * ur
-        p_tilde = -beta_half / rr if rr > 0.0 else 0.0  # (27)
-        gamma = p1 * p1 * tt + rhs * rhs * uu + 2.0 * p1 * rhs * tu
-        cmp_ms = gamma + 2.0 * beta_half * p_tilde + rr * p_tilde * p_tilde
-        coeffs.append([p0, p1, 0.0, rhs * u0 + p_tilde * n0, rhs * u1 + p_tilde * n1,
-                       rhs * u2 + p_tilde * n2])  # (20)
-        cmp_mean.append(p0 + p1 * t_mean + rhs * mean_u + p_tilde * mean_r)
-        cmp_rms.append(math.sqrt(max(cmp_ms, 0.0)))
+    alpha4 = -T**3 * (T + 2.0 * Tf)  # (18) on p4 after substituting p3
+    alpha5 = -T**4 * (7.0 / 3.0 * T + 5.0 * Tf)  # (18) on p5
+    d = alpha5 / alpha4  # p4 = c - d p5 on the constraint
+    k_rr = k_bb - 2.0 * d * k_ab + d * d * k_aa  # alpha of (25): spread along the free direction
+    coeffs, cmp_mean, cmp_rms = [], [], []
+    for p0, p1, target in ((float(pos_td[0]), float(vel_td[0]), float(target_td2[0])),
+                           (float(pos_td[1]), float(vel_td[1]), float(target_td2[1]))):
+        c = (target - p0 - p1 * (T + Tf)) / alpha4
+        beta_half = p1 * (k_tb - d * k_ta) + c * (k_ab - d * k_aa)  # beta / 2 of (25)
+        p5 = -beta_half / k_rr if k_rr > 0.0 else 0.0  # (27)
+        p4 = c - d * p5
+        p3 = -2.0 * T * p4 - 10.0 / 3.0 * T * T * p5
+        gamma = p1 * p1 * tt + 2.0 * p1 * c * k_ta + c * c * k_aa  # gamma of (25)
+        coeffs.append([p0, p1, 0.0, p3, p4, p5])  # (20)
+        cmp_mean.append(p0 + p1 * t_mean + p4 * mean_a + p5 * mean_b)  # (22)
+        cmp_rms.append(math.sqrt(max(gamma + p5 * beta_half, 0.0)))
     return coeffs, cmp_mean, cmp_rms
 
 
