@@ -122,3 +122,33 @@ def test_robot_is_drawn_where_the_camera_sees_it(shot):
     col, row = project(com + 0.6 * f_leg / np.linalg.norm(f_leg) - offset, DEFAULT_CAMERA)
     window = green[int(row) - 25:int(row) + 25, int(col) - 25:int(col) + 25]
     assert window.sum() > 15
+
+
+def test_live_run_finishes_while_a_browser_connects_and_leaves(chromium, tmp_path):
+    """`bid-wbc run --view`: the loop waits for a browser, streams frames while it is connected
+    and keeps going after it has closed (meshcat 0.3.2's bridge used to stop answering here)."""
+    import threading
+
+    from bid_wbc.run import RunOptions, simulate
+    from bid_wbc.scenario import JoystickSchedule, Scenario
+    from bid_wbc.viz import LiveView
+
+    vis, url = start_server()
+    try:
+        view = LiveView(vis, mass=MASS, dt=1e-3, wait=True)
+        shot = threading.Thread(target=screenshot, args=(url, tmp_path / "live.png"),
+                                kwargs={"size": (400, 300), "budget_ms": 1500, "chromium": chromium})
+        result = {}
+        scenario = Scenario(duration=2.5, joystick=JoystickSchedule.constant(1.0, 0.0, 0.0))
+        run = threading.Thread(target=lambda: result.update(
+            summary=simulate("paper", scenario, RunOptions(tracker="projection", record_plan=True),
+                             on_tick=view.on_tick).summary), daemon=True)
+        run.start()
+        shot.start()
+        shot.join(120)
+        run.join(120)  # a deadlock guard, not a timing assertion
+        assert not run.is_alive(), "the live run is stuck talking to the Meshcat server"
+        assert result["summary"]["status"] == "ok" and view.frames_drawn > 30
+        assert (tmp_path / "live.png").is_file()
+    finally:
+        stop_server(vis)
