@@ -126,29 +126,43 @@ def test_robot_is_drawn_where_the_camera_sees_it(shot):
 
 def test_live_run_finishes_while_a_browser_connects_and_leaves(chromium, tmp_path):
     """`bid-wbc run --view`: the loop waits for a browser, streams frames while it is connected
-    and keeps going after it has closed (meshcat 0.3.2's bridge used to stop answering here)."""
+    and keeps going after it has gone (meshcat 0.3.2's bridge used to stop answering here)."""
+    import subprocess
     import threading
+    import time
 
     from bid_wbc.run import RunOptions, simulate
     from bid_wbc.scenario import JoystickSchedule, Scenario
     from bid_wbc.viz import LiveView
 
     vis, url = start_server()
+    browser = None
     try:
         view = LiveView(vis, mass=MASS, dt=1e-3, wait=True)
-        shot = threading.Thread(target=screenshot, args=(url, tmp_path / "live.png"),
-                                kwargs={"size": (400, 300), "budget_ms": 1500, "chromium": chromium})
         result = {}
-        scenario = Scenario(duration=2.5, joystick=JoystickSchedule.constant(1.0, 0.0, 0.0))
+        scenario = Scenario(duration=3.0, joystick=JoystickSchedule.constant(1.0, 0.0, 0.0))
         run = threading.Thread(target=lambda: result.update(
             summary=simulate("paper", scenario, RunOptions(tracker="projection", record_plan=True),
                              on_tick=view.on_tick).summary), daemon=True)
         run.start()
-        shot.start()
-        shot.join(120)
+        browser = subprocess.Popen(
+            [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+             "--no-first-run", "--disable-background-networking", "--disable-component-update",
+             "--disable-sync", f"--user-data-dir={tmp_path / 'profile'}",
+             "--enable-unsafe-swiftshader", "--window-size=400,300", "--remote-debugging-port=0",
+             url], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        for _ in range(600):  # until the browser has connected and the loop runs
+            if view.frames_drawn > 5:
+                break
+            time.sleep(0.1)
+        assert view.frames_drawn > 5, "no browser connected to the live viewer"
+        browser.kill()  # the browser goes away in the middle of the run
+        browser.wait()
         run.join(120)  # a deadlock guard, not a timing assertion
         assert not run.is_alive(), "the live run is stuck talking to the Meshcat server"
-        assert result["summary"]["status"] == "ok" and view.frames_drawn > 30
-        assert (tmp_path / "live.png").is_file()
+        assert result["summary"]["status"] == "ok" and result["summary"]["ticks"] == 3000
+        assert view.frames_drawn > 60  # it kept drawing (30 fps) after the browser had left
     finally:
+        if browser is not None and browser.poll() is None:
+            browser.kill()
         stop_server(vis)
