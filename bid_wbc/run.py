@@ -82,6 +82,10 @@ def make_tracker(controller: ControllerConfig, options: RunOptions):
     from .wbc import WbcSettings
 
     robot = load_robot(options.robot)
+    if abs(robot.mass - params.mass) > 1e-6 * params.mass:
+        raise ConfigError("template.mass", params.mass,
+                          f"must equal the mass of robot {robot.name!r} ({robot.mass:g} kg): the "
+                          "template plans the CoM force for this mass", str(controller.path))
     settings = WbcSettings.from_table(controller.wbc, str(controller.path) if controller.path else None)
     if options.strict_qp:
         settings = settings.with_strict(True)

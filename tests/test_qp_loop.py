@@ -104,3 +104,13 @@ def test_unknown_robot_is_a_user_error(capsys):
     assert main(["run", "--robot", "no_such_robot", "--duration", "1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "robot" in err[0] and "point_mass_biped" in err[0]
+
+
+def test_template_mass_must_match_the_robot(tmp_path, capsys):
+    text = PAPER.read_text().replace("mass = 50.0", "mass = 60.0", 1)
+    path = tmp_path / "heavy.toml"
+    path.write_text(text)
+    assert main(["run", "--controller", str(path), "--duration", "1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "template.mass" in err[0] and "50 kg" in err[0]
+    assert main(["run", "--controller", str(path), "--duration", "1", "--no-qp"]) == 0
