@@ -224,6 +224,10 @@ def main(argv: list[str] | None = None) -> int:
     except (UsageError, BidError) as exc:
         print(f"bid-wbc: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # e.g. --out or --html in a folder that cannot be written
+        where = f" ({exc.filename})" if exc.filename else ""
+        print(f"bid-wbc: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("bid-wbc: interrupted", file=sys.stderr)
         return 130

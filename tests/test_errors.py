@@ -161,3 +161,11 @@ def test_random_joystick_and_pushes_never_leave_nan(seed):
         assert result.summary["status"] in ("ok", "fell")
         assert (result.summary["status"] == "ok") == (result.summary["reason"] == "")
         assert_finite_log(result.log)
+
+
+def test_unwritable_output_is_a_one_line_error(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    assert main(["run", "--no-qp", "--duration", "0.5", "--out", str(blocker / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(blocker) in err[0]
