@@ -60,7 +60,6 @@ def touchdown_crossings(log: dict, z_td: float, gravity: float) -> list[Crossing
         if k < 1 or log["phase"][k] != 0:
             continue
         z, zdot = pos[k, 2], vel[k, 2]
-        acc = -gravity + log["f_ext"][k, 2] / 1.0 * 0.0
         # solve z + zdot tau - g tau^2 / 2 = z_td for the root in [0, dt]
         disc = zdot * zdot + 2.0 * gravity * (z - z_td)
         if disc < 0:
@@ -77,7 +76,6 @@ def touchdown_crossings(log: dict, z_td: float, gravity: float) -> list[Crossing
         jyaw = (1 - w) * log["joystick_yaw"][k] + w * log["joystick_yaw"][k + 1]
         crossings.append(Crossing(float(t[k] + tau), cpos, cvel, int(log["stance_leg"][start]),
                                   jpos, float(jyaw)))
-        del acc
     return crossings
 
 

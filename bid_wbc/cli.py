@@ -12,7 +12,7 @@ import sys
 import time
 from pathlib import Path
 
-from .errors import BidError, ConfigError
+from .errors import BidError
 
 
 class UsageError(Exception):

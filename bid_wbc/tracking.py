@@ -9,7 +9,6 @@ Three interchangeable trackers share one method, ``track``:
 """
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
@@ -85,8 +84,3 @@ class WbcTracker:
                   | ACTIVE_TORQUE_LIMIT * result.torque_limit_active)
         return TrackResult(result.f_contact, int(result.status), int(result.iterations), int(active))
 
-
-def leg_length(com_pos: np.ndarray, foot: np.ndarray) -> float:
-    """|CoM - foot| [m]."""
-    d = com_pos - foot
-    return math.sqrt(d @ d)

@@ -11,7 +11,6 @@ import numpy as np
 
 from bid_wbc.config import load_controller
 from bid_wbc.template import BidPlanner, Joystick
-from bid_wbc.template.polynomials import acceleration_row
 
 
 def main() -> None:
@@ -29,7 +28,7 @@ def main() -> None:
     print("desired leg force of the next stance (t_s [s], F_leg [N]):")
     gravity = np.array([0.0, 0.0, -params.gravity])
     for t_s in np.linspace(0.0, params.stance_time, 7):
-        f_leg = params.mass * (first.coeffs @ acceleration_row(t_s) - gravity)  # (28), (1)
+        f_leg = params.mass * (first.com_acceleration(t_s) - gravity)  # (28), (1)
         print(f"  {t_s:.3f}  {np.round(f_leg, 1)}")
 
 

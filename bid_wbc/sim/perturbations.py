@@ -32,8 +32,6 @@ class ForceSchedule:
     def __init__(self, windows: list[ForceWindow] | tuple[ForceWindow, ...] = ()):
         self.windows = tuple(windows)
         self._forces = np.array([w.force for w in self.windows], dtype=float).reshape(-1, 3)
-        self._starts = np.array([w.start for w in self.windows], dtype=float)
-        self._ends = np.array([w.end for w in self.windows], dtype=float)
 
     def mean_force(self, t: float, dt: float) -> np.ndarray:
         """Mean external force (3,) [N] over [t, t + dt]: each window weighted by its overlap."""
@@ -44,6 +42,3 @@ class ForceSchedule:
                 total += force * (min(overlap, dt) / dt)
         return total
 
-    def active(self, t: float) -> bool:
-        """Whether any window is active at time ``t``."""
-        return bool(np.any((self._starts <= t) & (t < self._ends)))

@@ -31,7 +31,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .polynomials import acceleration_rows, position_rows, velocity_rows
+from .polynomials import position_rows, velocity_rows
 
 
 class CmpNodes:
@@ -43,16 +43,9 @@ class CmpNodes:
         self.times = 0.5 * stance_time * (x + 1.0)  # t_s,eval [s]
         self.weights = 0.5 * w  # normalised: sum = 1, so sums are (1/T_s) * integrals
         self.pos_rows = position_rows(self.times)  # (n, 6)
-        self.acc_rows = acceleration_rows(self.times)  # (n, 6)
-        self.stacked_rows = np.vstack((self.pos_rows, self.acc_rows))
         # columns t^T(T_s) and t_dot^T(T_s): take-off position and velocity of a plan
         self.end_rows = np.column_stack((position_rows([stance_time])[0],
                                          velocity_rows([stance_time])[0]))
-        # d(t_s)^T of (21) acts on p0 and p1 as [1, t_s] (no acceleration part): the p0 part of
-        # the CMP is constant and the p1 part is t_s, whose mean and deviation are fixed.
-        self.n = n_nodes
-        self.pos_tail = np.ascontiguousarray(self.pos_rows[:, 3:])
-        self.acc_tail = np.ascontiguousarray(self.acc_rows[:, 3:])
         # node moments H[i, j] = sum_k w_k t_k^(i + j): sums over the nodes of products of two
         # quintics a(t), b(t) are a^T H b (exact integrals / T_s for n >= 6 Gauss nodes)
         self.moments = self.pos_rows.T @ (self.pos_rows * self.weights[:, None])

@@ -47,7 +47,3 @@ def acceleration_rows(times: np.ndarray) -> np.ndarray:
         rows[:, i] = i * (i - 1) * times ** (i - 2)
     return rows
 
-
-def evaluate(coeffs: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Position, velocity and acceleration of polynomials ``coeffs`` (..., 6) at time ``t``."""
-    return coeffs @ position_row(t), coeffs @ velocity_row(t), coeffs @ acceleration_row(t)

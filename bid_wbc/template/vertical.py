@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-import numpy as np
 
 from ..errors import NoPlanError
 
@@ -23,11 +22,6 @@ class VerticalPlan(NamedTuple):
     coeffs: tuple[float, float, float, float, float, float]
     z_takeoff: float
     zdot_takeoff: float
-
-
-def null_space_vector(stance_time: float) -> np.ndarray:
-    """r_z of (11) for the vertical quartic (padded to six coefficients)."""
-    return np.array([0.0, 0.0, 0.0, -2.0 * stance_time, 1.0, 0.0])
 
 
 def free_parameter(zdot_td: float, z_td: float, stance_time: float, z_apex_des: float,

@@ -24,22 +24,18 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..log import load_log as read_log
-
 import numpy as np
 
 from ..errors import BidError, ConfigError
+from ..log import LOG_FIELDS
+from ..log import load_log as read_log
 
-#: key -> trailing shape (``None`` = any length on that axis) the viewer needs.
+#: key -> trailing shape (``None`` = any length on that axis) the viewer needs (from the log's
+#: own field table, :data:`bid_wbc.log.LOG_FIELDS`).
 REQUIRED_KEYS: dict[str, tuple] = {
-    "t": (),
-    "com_pos": (3,),
-    "foot_pos": (2, 3),
-    "stance_leg": (),
-    "f_leg": (3,),
-    "foot_targets": (2, 3),
-    "joystick_pos": (2,),
-    "joystick_yaw": (),
+    key: LOG_FIELDS[key][0]
+    for key in ("t", "com_pos", "foot_pos", "stance_leg", "f_leg", "foot_targets",
+                "joystick_pos", "joystick_yaw")
 }
 OPTIONAL_KEYS: dict[str, tuple] = {"com_plan": (None, 3)}
 
