@@ -14,6 +14,9 @@ A controller file ``controllers/<name>.toml`` holds::
     cmp_nodes = 16           # Gauss-Legendre nodes of the focusing cost (21)-(27)
     swing_height = 0.15      # lift height of the swing-foot splines [m]
     first_stance_leg = "left"
+    gait = "alternating"     # or "two_feet": both feet are the stance (multibody robots)
+    foot_spacing = 0.2       # two_feet: lateral distance between the feet [m]
+    min_flight_time = 0.05   # sensed touch-down (multibody): ignored before this flight time [s]
 
     [wbc]                    # whole-body QP settings, read by bid_wbc.wbc
 """
@@ -28,6 +31,7 @@ from .resources import resolve
 from .tomlio import check_keys, number, read_toml, take_table
 
 LEGS = ("left", "right")
+GAITS = ("alternating", "two_feet")
 
 
 @dataclass(frozen=True)
@@ -45,6 +49,9 @@ class TemplateParams:
     cmp_nodes: int = 16
     swing_height: float = 0.15
     first_stance_leg: str = "left"
+    gait: str = "alternating"
+    foot_spacing: float = 0.2
+    min_flight_time: float = 0.05
     source: str | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
@@ -73,6 +80,11 @@ class TemplateParams:
             raise ConfigError("template.cmp_nodes", self.cmp_nodes,
                               "must be an integer from 6 to 200 (6 Gauss nodes integrate (25) exactly)",
                               src)
+        if self.gait not in GAITS:
+            raise ConfigError("template.gait", self.gait, f"one of {', '.join(GAITS)}", src)
+        for name in ("foot_spacing", "min_flight_time"):
+            if not getattr(self, name) >= 0:
+                raise ConfigError(f"template.{name}", getattr(self, name), "must be >= 0", src)
         if self.first_stance_leg not in LEGS:
             raise ConfigError("template.first_stance_leg", self.first_stance_leg,
                               f"one of {', '.join(LEGS)}", src)
@@ -103,13 +115,16 @@ _FLOAT_KEYS = {
     "sway_offset": dict(minimum=0.0),
     "apex_td_min": dict(strict_min=True, minimum=0.0),
     "swing_height": dict(minimum=0.0),
+    "foot_spacing": dict(minimum=0.0),
+    "min_flight_time": dict(minimum=0.0),
 }
 _REQUIRED = ("mass", "apex_height", "touchdown_height", "stance_time", "sway_offset", "apex_td_min")
 
 
 def template_from_table(table: dict, source: str | None = None) -> TemplateParams:
     """Validate a ``[template]`` table and build :class:`TemplateParams`."""
-    check_keys(table, set(_FLOAT_KEYS) | {"cmp_nodes", "first_stance_leg"}, "template", source)
+    check_keys(table, set(_FLOAT_KEYS) | {"cmp_nodes", "first_stance_leg", "gait"}, "template",
+               source)
     defaults = TemplateParams()
     values: dict[str, Any] = {}
     for key, bounds in _FLOAT_KEYS.items():
@@ -121,6 +136,7 @@ def template_from_table(table: dict, source: str | None = None) -> TemplateParam
     values["cmp_nodes"] = nodes
     leg = table.get("first_stance_leg", defaults.first_stance_leg)
     values["first_stance_leg"] = leg
+    values["gait"] = table.get("gait", defaults.gait)
     return TemplateParams(source=source, **values)
 
 

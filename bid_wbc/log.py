@@ -31,15 +31,29 @@ LOG_FIELDS: dict[str, tuple[tuple[int, ...], type, str]] = {
     "qp_iterations": ((), np.int32, "QP solver iterations"),
     "qp_active": ((), np.int8, "binding QP inequalities: 1 unilateral, 2 friction, 4 force limit, 8 torque limit"),
     "f_contact": ((3,), float, "contact force from the tracker (QP or projection) [N]"),
+    "com_td_target": ((3,), float, "template's planned CoM position at the next touch-down [m]"),
 }
 
 
-class LogBuffer:
-    """Preallocated log of ``capacity`` ticks; ``plan_points`` > 0 adds ``com_plan``."""
+def multibody_fields(nq: int, nv: int, n_actuated: int) -> dict[str, tuple]:
+    """The fields a multibody run adds (same layout as :data:`LOG_FIELDS`)."""
+    return {
+        "q": ((nq,), float, "Pinocchio configuration"),
+        "v": ((nv,), float, "Pinocchio velocity"),
+        "tau": ((n_actuated,), float, "joint torques applied [N m]"),
+        "foot_contact": ((2,), np.int8, "simulator's contact flags of the left and right foot"),
+        "foot_force": ((2, 3), float, "measured ground force on each foot [N]"),
+    }
 
-    def __init__(self, capacity: int, plan_points: int = 0):
+
+class LogBuffer:
+    """Preallocated log of ``capacity`` ticks; ``plan_points`` > 0 adds ``com_plan``; ``extra``
+    adds fields (e.g. :func:`multibody_fields`)."""
+
+    def __init__(self, capacity: int, plan_points: int = 0, extra: dict | None = None):
+        fields = dict(LOG_FIELDS, **(extra or {}))
         self.arrays = {name: np.zeros((capacity,) + shape, dtype=dtype)
-                       for name, (shape, dtype, _) in LOG_FIELDS.items()}
+                       for name, (shape, dtype, _) in fields.items()}
         if plan_points:
             self.arrays["com_plan"] = np.zeros((capacity, plan_points, 3))
         self.size = 0

@@ -18,9 +18,9 @@ from .config import ControllerConfig, load_controller
 from .errors import BidError, ConfigError, NoPlanError
 from .log import LogBuffer, save_log
 from .scenario import Scenario, load_scenario
-from .sim import ForceSchedule, PointMassBiped
+from .pipeline import MultibodyPipeline, PointMassPipeline
+from .sim import ForceSchedule
 from .template import BidPlanner, Joystick, planned_path
-from .tracking import DirectTracker, ProjectionTracker, WbcTracker
 
 TRACKERS = ("qp", "projection", "direct")
 PLAN_POINTS_PER_SEGMENT = 8
@@ -71,25 +71,40 @@ class RunResult:
         return out
 
 
-def make_tracker(controller: ControllerConfig, options: RunOptions):
-    """The tracker named by ``options.tracker`` for this controller."""
+def make_pipeline(controller: ControllerConfig, scenario: Scenario, options: RunOptions,
+                  joystick: Joystick, com_pos: np.ndarray):
+    """The template, and the plant with its tracker, for this run: the point mass for robots
+    with massless legs (or without the QP), MuJoCo for URDF robots with feet."""
     params = controller.template
-    if options.tracker == "direct":
-        return DirectTracker()
-    if options.tracker == "projection":
-        return ProjectionTracker()
-    from .robot import load_robot
-    from .wbc import WbcSettings
+    robot = None
+    if options.tracker == "qp" or options.robot != RunOptions.robot:
+        from .robot import load_robot
 
-    robot = load_robot(options.robot)
-    if abs(robot.mass - params.mass) > 1e-6 * params.mass:
-        raise ConfigError("template.mass", params.mass,
-                          f"must equal the mass of robot {robot.name!r} ({robot.mass:g} kg): the "
-                          "template plans the CoM force for this mass", str(controller.path))
-    settings = WbcSettings.from_table(controller.wbc, str(controller.path) if controller.path else None)
-    if options.strict_qp:
-        settings = settings.with_strict(True)
-    return WbcTracker(robot, settings, params.mass, params.gravity)
+        robot = load_robot(options.robot)
+    if robot is not None and robot.contact_model == "rigid_foot":
+        if options.tracker != "qp":
+            raise ConfigError("tracker", options.tracker,
+                              f"robot {robot.name!r} (a multibody robot with feet) runs with the "
+                              "whole-body QP only (drop --no-qp / --no-projection)")
+        if options.max_leg_length is not None:
+            raise ConfigError("max_leg_length", options.max_leg_length,
+                              "a point-mass option; a multibody robot's legs have their length")
+        pipeline = MultibodyPipeline(controller, robot, com_pos, scenario.com_vel, scenario.dt,
+                                     options.strict_qp)
+        planner = BidPlanner(params, scenario.dt, joystick, foot_start=pipeline.initial_feet)
+        return planner, pipeline
+    if robot is not None and robot.contact_model != "massless_leg_point_foot":
+        raise ConfigError("robot", options.robot,
+                          f"contact model {robot.contact_model!r} cannot be simulated: the loop "
+                          "simulates massless legs (the point mass) and rigid_foot robots")
+    if params.gait != "alternating":
+        raise ConfigError("template.gait", params.gait,
+                          "the point mass has one leg force: only \"alternating\"",
+                          str(controller.path) if controller.path else None)
+    planner = BidPlanner(params, scenario.dt, joystick)
+    pipeline = PointMassPipeline(controller, options.tracker, robot, com_pos, scenario.com_vel,
+                                 planner.lift_pos, scenario.dt, options.strict_qp)
+    return planner, pipeline
 
 
 def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | str | None = None,
@@ -97,9 +112,12 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
              on_tick: Callable[[dict[str, np.ndarray]], None] | None = None) -> RunResult:
     """Run the closed loop and return its log and summary.
 
-    A robot that falls (no plan from its state, CoM at the floor, a non-finite value, the leg
-    longer than its limit) ends the run with ``summary["status"] == "fell"`` and a reason; the
-    log then holds the ticks before it.  ``on_tick(row)`` is called after each logged tick.
+    The one loop for every plant: each tick it measures the plant, computes the CoM state
+    (directly for the point mass, with Pinocchio for a multibody robot), lets the template plan,
+    the tracker command, and the plant step.  A robot that falls (no plan from its state, CoM
+    at the floor, a non-finite value, the leg longer than its limit, the torso tilted over)
+    ends the run with ``summary["status"] == "fell"`` and a reason; the log then holds the
+    ticks before it.  ``on_tick(row)`` is called after each logged tick.
     """
     if isinstance(controller, str):
         controller = load_controller(controller)
@@ -115,57 +133,58 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
     com_pos = np.array(scenario.com_pos if scenario.com_pos is not None
                        else (0.0, 0.0, params.z_apex_des), dtype=float)
     joystick = Joystick(pos=com_pos[:2])
-    planner = BidPlanner(params, dt, joystick)
-    robot = PointMassBiped(params.mass, params.gravity, com_pos, scenario.com_vel,
-                           planner.lift_pos, options.max_leg_length)
-    tracker = make_tracker(controller, options)
+    planner, pipeline = make_pipeline(controller, scenario, options, joystick, com_pos)
+    plant = pipeline.plant
+    sensed = pipeline.sensed_contact
     pushes = ForceSchedule(scenario.pushes)
     schedule = scenario.joystick
     plan_points = 5 * PLAN_POINTS_PER_SEGMENT if options.record_plan else 0
-    buf = LogBuffer(n_ticks, plan_points)
+    buf = LogBuffer(n_ticks, plan_points, pipeline.log_fields())
     a = buf.arrays
     status, reason, error = "ok", "", None
     stance_steps = 0
     max_leg = 0.0
+    meas = plant.measure()
 
     for k in range(n_ticks):
         t = k * dt
         vx, vy, yaw_rate = schedule.at(t)
         joystick.command((vx, vy), yaw_rate)
         try:
-            out = planner.step(t, robot.com_pos, robot.com_vel)
+            com, com_vel = pipeline.com_state(meas)
+            out = planner.step(t, com, com_vel, meas.foot_contact if sensed else None,
+                               pipeline.feet())
+            tick, feet = pipeline.track(meas, out, com, com_vel, joystick, yaw_rate)
         except NoPlanError as exc:
             status, reason, error = "fell", f"t = {t:.3f} s: {exc.reason}", exc
             break
-        robot.place_feet(out.foot_refs, out.stance_leg)
-        stance_foot = robot.feet[out.stance_leg] if out.stance_leg >= 0 else None
-        if stance_foot is not None:
-            if out.t_stance == 0.0:
-                stance_steps += 1
-            length = robot.leg_length()
-            max_leg = max(max_leg, length)
-            if robot.leg_length_exceeded():
-                status, reason = "fell", (f"t = {t:.3f} s: leg length {length:.3f} m exceeds "
-                                          f"max_leg_length = {options.max_leg_length:g} m")
-                break
-        try:
-            tracked = tracker.track(robot.com_pos, robot.com_vel, stance_foot, out.f_leg_des)
         except BidError as exc:
             status, reason, error = "fell", f"t = {t:.3f} s: {exc}", exc
             break
+        if out.stance_leg >= 0:
+            if out.t_stance == 0.0:
+                stance_steps += 1
+            foot = feet[out.stance_leg] if out.stance_leg < 2 else feet.mean(axis=0)
+            d = com - foot
+            length = math.sqrt(d @ d)
+            max_leg = max(max_leg, length)
+            if options.max_leg_length is not None and length > options.max_leg_length:
+                status, reason = "fell", (f"t = {t:.3f} s: leg length {length:.3f} m exceeds "
+                                          f"max_leg_length = {options.max_leg_length:g} m")
+                break
         f_ext = pushes.mean_force(t, dt)
-        f_leg = tracked.f_leg
-        if not math.isfinite(f_leg[0] + f_leg[1] + f_leg[2] + out.foot_targets.sum()):
-            status, reason = "fell", f"t = {t:.3f} s: non-finite leg force or foot target"
+        f_contact = tick.f_contact
+        if not math.isfinite(f_contact[0] + f_contact[1] + f_contact[2] + out.foot_targets.sum()
+                             + tick.tau.sum()):
+            status, reason = "fell", f"t = {t:.3f} s: non-finite force, torque or foot target"
             break
 
         a["t"][k] = t
-        a["com_pos"][k] = robot.com_pos
-        a["com_vel"][k] = robot.com_vel
+        a["com_pos"][k] = com
+        a["com_vel"][k] = com_vel
         a["phase"][k] = out.phase
         a["stance_leg"][k] = out.stance_leg
-        a["foot_pos"][k] = robot.feet
-        a["f_leg"][k] = f_leg
+        a["foot_pos"][k] = feet
         a["f_leg_des"][k] = out.f_leg_des if out.stance_leg >= 0 else 0.0
         a["f_ext"][k] = f_ext
         a["foot_targets"][k] = out.foot_targets
@@ -175,25 +194,36 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
         a["cmd_vel"][k] = (vx, vy)
         a["cmd_yaw_rate"][k] = yaw_rate
         a["t_stance"][k] = out.t_stance
-        a["qp_status"][k] = tracked.qp_status
-        a["qp_iterations"][k] = tracked.qp_iterations
-        a["qp_active"][k] = tracked.qp_active
-        a["f_contact"][k] = f_leg
+        a["qp_status"][k] = tick.qp_status
+        a["qp_iterations"][k] = tick.qp_iterations
+        a["qp_active"][k] = tick.qp_active
+        a["f_contact"][k] = f_contact
+        a["com_td_target"][k] = out.com_td_target
         if plan_points:
-            a["com_plan"][k] = planned_path(out, t, robot.com_pos, robot.com_vel, params.gravity,
+            a["com_plan"][k] = planned_path(out, t, com, com_vel, params.gravity,
                                             PLAN_POINTS_PER_SEGMENT)
+
+        plant.step(tick.command, f_ext)
+        joystick.integrate(dt)
+        meas_after = plant.measure()
+        a["f_leg"][k] = pipeline.applied_force(meas_after, tick)
+        pipeline.write_log(a, k, meas, tick, meas_after)
         buf.size = k + 1
         if on_tick is not None:
             on_tick(buf.row(k))
 
-        robot.step(f_leg, f_ext, dt)
-        joystick.integrate(dt)
-        state = robot.com_pos
-        if not math.isfinite(state[0] + state[1] + state[2] + robot.com_vel.sum()):
-            status, reason = "fell", f"t = {t + dt:.3f} s: non-finite CoM state"
+        meas = meas_after
+        if not math.isfinite(meas.q @ meas.q + meas.v @ meas.v):
+            status, reason = "fell", f"t = {t + dt:.3f} s: non-finite state"
+            break
+        fall = pipeline.fall_reason(meas)
+        if fall is not None:
+            status, reason = "fell", f"t = {t + dt:.3f} s: {fall}"
             break
 
     log = buf.finish()
+    if isinstance(pipeline, MultibodyPipeline):
+        log["robot"] = np.array(str(options.robot))
     ticks = buf.size
     speed = np.linalg.norm(log["com_vel"][:, :2], axis=1)
     summary = {

@@ -20,6 +20,16 @@ _ZERO3 = np.zeros(3)
 ACTIVE_UNILATERAL, ACTIVE_FRICTION, ACTIVE_FORCE_LIMIT, ACTIVE_TORQUE_LIMIT = 1, 2, 4, 8
 
 
+def active_bits(names) -> int:
+    """``qp_active`` bits of a collection of binding group names (see :mod:`bid_wbc.wbc`)."""
+    bits = 0
+    for name, bit in (("unilateral", ACTIVE_UNILATERAL), ("friction", ACTIVE_FRICTION),
+                      ("force_limit", ACTIVE_FORCE_LIMIT), ("torque_limit", ACTIVE_TORQUE_LIMIT)):
+        if name in names:
+            bits |= bit
+    return bits
+
+
 class TrackResult(NamedTuple):
     """Leg force applied on the CoM (3,) [N], QP status code, iteration count and the bitmask of
     binding inequality groups (all 0 without the QP)."""

@@ -14,6 +14,7 @@ DOCUMENTED = {  # README "Log and summary": key -> per-row shape
     "foot_pos": (2, 3), "f_leg": (3,), "f_leg_des": (3,), "f_ext": (3,), "foot_targets": (2, 3),
     "target_legs": (2,), "joystick_pos": (2,), "joystick_yaw": (), "cmd_vel": (2,),
     "cmd_yaw_rate": (), "qp_status": (), "qp_iterations": (), "qp_active": (), "f_contact": (3,),
+    "com_td_target": (3,),
 }
 SUMMARY_KEYS = {"status", "reason", "duration", "ticks", "dt", "mean_speed", "steps", "distance",
                 "max_leg_force", "max_leg_length", "controller", "scenario", "options",

@@ -7,33 +7,51 @@ touched down until the stance ends.
 """
 from __future__ import annotations
 
-import math
+from typing import NamedTuple
 
 import numpy as np
 
 from ..errors import ConfigError
+from .plant import Measurement
+
+
+class PointMassCommand(NamedTuple):
+    """What the point mass takes for one tick: the leg force on the CoM ``f_leg`` (3,) [N] and
+    where the massless feet go, ``foot_refs`` (2, 3) [m], with the stance leg (-1 in flight)."""
+
+    f_leg: np.ndarray
+    foot_refs: np.ndarray
+    stance_leg: int
 
 
 class PointMassBiped:
-    """State and exact per-tick integration of the point-mass biped.
+    """State and exact per-tick integration of the point-mass biped (a :class:`Plant`).
 
-    ``mass`` [kg], ``gravity`` [m/s^2] (acting along -z); ``max_leg_length`` [m] or None (the
-    paper ran without a limit); positions [m], velocities [m/s], forces [N].
+    ``mass`` [kg], ``gravity`` [m/s^2] (acting along -z); ``dt`` [s] control period; positions
+    [m], velocities [m/s], forces [N].  Its Pinocchio model (robots/point_mass_biped) has a translation root, so
+    the measured ``q``, ``v`` are the CoM position and velocity.
     """
 
     def __init__(self, mass: float, gravity: float, com_pos: np.ndarray, com_vel: np.ndarray,
-                 feet: np.ndarray, max_leg_length: float | None = None):
+                 feet: np.ndarray, dt: float):
         if not mass > 0:
             raise ConfigError("mass", mass, "must be > 0 [kg]")
-        if max_leg_length is not None and not max_leg_length > 0:
-            raise ConfigError("max_leg_length", max_leg_length, "must be > 0 [m] or unset")
         self.mass = float(mass)
         self.gravity = np.array([0.0, 0.0, -float(gravity)])
         self.com_pos = np.array(com_pos, dtype=float).reshape(3)
         self.com_vel = np.array(com_vel, dtype=float).reshape(3)
         self.feet = np.array(feet, dtype=float).reshape(2, 3)
         self.stance_leg = -1
-        self.max_leg_length = max_leg_length
+        self.dt = float(dt)
+        self.f_leg = np.zeros(3)
+
+    def measure(self) -> Measurement:
+        """CoM position and velocity as (q, v); the stance foot's contact flag and its force."""
+        contact = np.array([self.stance_leg == 0, self.stance_leg == 1])
+        foot_force = np.zeros((2, 3))
+        if self.stance_leg >= 0:
+            foot_force[self.stance_leg] = self.f_leg
+        return Measurement(self.com_pos.copy(), self.com_vel.copy(), contact, foot_force)
 
     def place_feet(self, foot_refs: np.ndarray, stance_leg: int) -> None:
         """Move the massless feet for this tick: the swing feet to their references; a new stance
@@ -44,19 +62,13 @@ class PointMassBiped:
             self.feet[leg] = foot_refs[leg]
         self.stance_leg = stance_leg
 
-    def leg_length(self) -> float:
-        """Distance CoM - stance foot [m] (0 in flight)."""
-        if self.stance_leg < 0:
-            return 0.0
-        d = self.com_pos - self.feet[self.stance_leg]
-        return math.sqrt(d @ d)
-
-    def leg_length_exceeded(self) -> bool:
-        """Whether the stance leg is longer than the configured limit."""
-        return self.max_leg_length is not None and self.leg_length() > self.max_leg_length
-
-    def step(self, f_leg: np.ndarray, f_ext: np.ndarray, dt: float) -> None:
-        """Integrate one tick with constant leg and external forces (exact for this hold)."""
+    def step(self, command: PointMassCommand, f_ext: np.ndarray) -> None:
+        """Place the feet, then integrate one tick with constant leg and external forces
+        (exact for this hold)."""
+        self.place_feet(command.foot_refs, command.stance_leg)
+        f_leg = command.f_leg
+        self.f_leg = f_leg
+        dt = self.dt
         acc = (f_leg + f_ext) / self.mass + self.gravity
         self.com_pos += self.com_vel * dt + 0.5 * dt * dt * acc
         self.com_vel += acc * dt

@@ -6,13 +6,13 @@ from .phase import Phase, PhaseMachine, other_leg
 from .planner import BidPlanner, TemplateOutput, planned_path
 from .stance import StancePlan, plan_stance
 from .steering import LEFT, RIGHT, Joystick, sway_sign
-from .swing import swing_position
+from .swing import swing_position, swing_state
 from .vertical import VerticalPlan, plan_vertical
 
 __all__ = [
     "BidPlanner", "CmpNodes", "FlightPrediction", "HorizontalPlan", "Joystick", "LEFT", "Phase",
     "PhaseMachine", "RIGHT", "StancePlan", "TemplateOutput", "VerticalPlan", "cmp_trajectory",
     "other_leg", "plan_horizontal", "plan_stance", "plan_vertical", "planned_path",
-    "predict_touchdown", "swing_position", "sway_sign", "time_to_apex", "time_to_touchdown",
+    "predict_touchdown", "swing_position", "swing_state", "sway_sign", "time_to_apex", "time_to_touchdown",
     "touchdown_height",
 ]

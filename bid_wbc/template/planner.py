@@ -21,7 +21,10 @@ from .phase import Phase, PhaseMachine, other_leg
 from .polynomials import position_rows
 from .stance import StancePlan, plan_stance
 from .steering import LEFT, RIGHT, Joystick
-from .swing import swing_position
+from .swing import swing_state
+
+BOTH_LEGS = 2
+"""``stance_leg`` of a two-foot stance (``gait = "two_feet"``)."""
 
 
 class TemplateOutput(NamedTuple):
@@ -30,8 +33,12 @@ class TemplateOutput(NamedTuple):
     ``f_com_des`` (3,) [N]: desired CoM force (28), the tick mean; ``f_leg_des`` (3,) [N]: the
     desired leg force from (1); ``foot_targets`` (2, 3) [m]: the two upcoming foot targets, next
     first, and ``target_legs`` (2,) their legs; ``foot_refs`` (2, 3) [m]: reference position of
-    the left and right foot (stance foot held, swing foot on its spline); ``stance``: the plan of
-    the current stance (or None in flight); ``preview``: the two upcoming stance plans.
+    the left and right foot (stance foot held, swing foot on its spline), ``foot_vel`` [m/s] and
+    ``foot_acc`` [m/s^2] its analytic derivatives; ``stance_legs``: the feet in stance (both
+    with ``gait = "two_feet"``, then ``stance_leg`` is 2); ``com_td_target`` (3,) [m]: the CoM
+    position planned for the next touch-down (in flight: the one the last stance planned);
+    ``stance``: the plan of the current stance (or None in flight); ``preview``: the two
+    upcoming stance plans.
     """
 
     phase: Phase
@@ -45,6 +52,10 @@ class TemplateOutput(NamedTuple):
     foot_refs: np.ndarray
     stance: StancePlan | None
     preview: tuple[StancePlan, StancePlan]
+    foot_vel: np.ndarray
+    foot_acc: np.ndarray
+    stance_legs: tuple[int, ...]
+    com_td_target: np.ndarray
 
 
 class BidPlanner:
@@ -66,14 +77,29 @@ class BidPlanner:
         leg = LEFT if params.first_stance_leg == "left" else RIGHT
         self.machine = PhaseMachine(dt=dt, stance_time=params.stance_time, next_leg=leg)
         self.stance: StancePlan | None = None
-        if foot_start is None:  # both feet on the floor beside the nominal path, sway to each side
-            foot_start = [np.append(joystick.touchdown_target(0.0, leg, params.sway_offset),
-                                    params.z_floor) for leg in (LEFT, RIGHT)]
+        self.two_feet = params.gait == "two_feet"
+        # two-foot hopping: the CoM targets have no sway; the feet stand foot_spacing apart
+        self.sway = 0.0 if self.two_feet else params.sway_offset
+        if foot_start is None:  # both feet on the floor beside the nominal path
+            if self.two_feet:
+                centre = np.append(joystick.pos, params.z_floor)
+                foot_start = [centre + self._foot_offset(leg) for leg in (LEFT, RIGHT)]
+            else:
+                foot_start = [np.append(joystick.touchdown_target(0.0, leg, self.sway),
+                                        params.z_floor) for leg in (LEFT, RIGHT)]
         self.lift_pos = np.array(foot_start, dtype=float).reshape(2, 3)
         self.lift_time = np.array([t0, t0])
+        self._td_target: np.ndarray | None = None
+
+    def _foot_offset(self, leg: int) -> np.ndarray:
+        """Two-foot gait: offset of the foot of ``leg`` from the stance point, along the
+        heading's lateral axis (left positive) [m]."""
+        half = 0.5 * self.params.foot_spacing * (1.0 if leg == LEFT else -1.0)
+        yaw = self.joystick.yaw
+        return np.array((-half * np.sin(yaw), half * np.cos(yaw), 0.0))
 
     def _target(self, t_now: float):
-        joystick, sway = self.joystick, self.params.sway_offset
+        joystick, sway = self.joystick, self.sway
 
         def target(t_td: float, leg: int) -> np.ndarray:
             return joystick.touchdown_target(t_td - t_now, leg, sway)
@@ -97,8 +123,17 @@ class BidPlanner:
         first = self._plan(self.machine.next_leg, t + td.dt_touchdown, td.pos, td.vel, t)
         return first, self._next_after(first, t)
 
-    def step(self, t: float, com_pos: np.ndarray, com_vel: np.ndarray) -> TemplateOutput:
+    def step(self, t: float, com_pos: np.ndarray, com_vel: np.ndarray,
+             foot_contact: np.ndarray | None = None,
+             feet: np.ndarray | None = None) -> TemplateOutput:
         """Plan the tick starting at time ``t`` [s] from the measured CoM state.
+
+        ``foot_contact`` (2,) bool: sensed contacts (multibody robots).  When given, the flight
+        ends when the next stance foot (either foot with ``gait = "two_feet"``) touches the
+        ground after at least ``min_flight_time`` of flight; when None, when the CoM falls below
+        the touch-down height (the paper's event, Sec. III-A).  ``feet`` (2, 3): measured foot
+        positions [m]; a swing spline starts where its foot lifted off (default: where the
+        template put it).
 
         Raises :class:`NoPlanError` when no plan exists from this state.
         """
@@ -108,14 +143,28 @@ class BidPlanner:
         if not z > p.z_floor:
             raise NoPlanError(f"CoM at z = {z:.4g} m is at or below the floor z = {p.z_floor:g} m",
                               {"com_pos": np.array(com_pos), "com_vel": np.array(com_vel)})
+        two_feet = self.two_feet
         if machine.stance_over():
-            self.lift_pos[self.stance.leg] = self.stance.foot
-            self.lift_time[self.stance.leg] = t
+            for leg in ((LEFT, RIGHT) if two_feet else (self.stance.leg,)):
+                if feet is not None:
+                    self.lift_pos[leg] = feet[leg]
+                elif two_feet:
+                    self.lift_pos[leg] = self.stance.foot + self._foot_offset(leg)
+                else:
+                    self.lift_pos[leg] = self.stance.foot
+                self.lift_time[leg] = t
             machine.start_flight()
             self.stance = None
         if machine.phase is Phase.FLIGHT:
-            dz_td = touchdown_height(z, zdot, p.z_floor, p.touchdown_height, p.apex_td_min, p.gravity)
-            if machine.touches_down(z, zdot, p.z_floor + dz_td):
+            if foot_contact is None:
+                dz_td = touchdown_height(z, zdot, p.z_floor, p.touchdown_height, p.apex_td_min,
+                                         p.gravity)
+                touched = machine.touches_down(z, zdot, p.z_floor + dz_td)
+            else:
+                sensed = (foot_contact[LEFT] or foot_contact[RIGHT]) if two_feet \
+                    else foot_contact[machine.next_leg]
+                touched = bool(sensed) and machine.t_flight >= p.min_flight_time - 1e-9 * self.dt
+            if touched:
                 machine.start_stance()
                 self.stance = self._plan(machine.next_leg, t, com_pos, com_vel, t)
 
@@ -131,21 +180,44 @@ class BidPlanner:
             first, second = self.replan_flight(t, com_pos, com_vel)
             f_com = self.gravity_force.copy()  # no leg force in flight
 
-        foot_refs = np.empty((2, 3))
-        for plan in (first, second):
-            leg = plan.leg
-            if stance is not None and leg == stance.leg:
-                continue
-            foot_refs[leg] = swing_position(self.lift_pos[leg], plan.foot, self.lift_time[leg],
-                                            plan.t_start, t, p.swing_height, p.z_floor)
+        foot_refs, foot_vel, foot_acc = np.empty((2, 3)), np.zeros((2, 3)), np.zeros((2, 3))
+        if two_feet:
+            for leg in (LEFT, RIGHT):
+                if stance is not None:
+                    foot_refs[leg] = stance.foot + self._foot_offset(leg)
+                else:
+                    foot_refs[leg], foot_vel[leg], foot_acc[leg] = swing_state(
+                        self.lift_pos[leg], first.foot + self._foot_offset(leg),
+                        self.lift_time[leg], first.t_start, t, p.swing_height)
+            stance_legs = (LEFT, RIGHT) if stance is not None else ()
+        else:
+            for plan in (first, second):
+                leg = plan.leg
+                if stance is not None and leg == stance.leg:
+                    continue
+                foot_refs[leg], foot_vel[leg], foot_acc[leg] = swing_state(
+                    self.lift_pos[leg], plan.foot, self.lift_time[leg], plan.t_start, t,
+                    p.swing_height)
+            if stance is not None:
+                foot_refs[stance.leg] = stance.foot
+            stance_legs = (stance.leg,) if stance is not None else ()
         if stance is not None:
-            foot_refs[stance.leg] = stance.foot
+            self._td_target = stance.next_touchdown_state(p.gravity)[0]
+            td_target = self._td_target
+        elif self._td_target is not None:
+            td_target = self._td_target
+        else:  # the first flight: no stance has planned a touch-down yet
+            td_target = first.coeffs[:, 0].copy()
 
+        stance_leg = machine.stance_leg
+        if two_feet and stance_leg >= 0:
+            stance_leg = BOTH_LEGS
         out = TemplateOutput(
-            phase=machine.phase, stance_leg=machine.stance_leg, t_stance=machine.t_stance,
+            phase=machine.phase, stance_leg=stance_leg, t_stance=machine.t_stance,
             t_flight=machine.t_flight, f_com_des=f_com, f_leg_des=f_com - self.gravity_force,
             foot_targets=np.array((first.foot, second.foot)), target_legs=(first.leg, second.leg),
-            foot_refs=foot_refs, stance=stance, preview=(first, second))
+            foot_refs=foot_refs, stance=stance, preview=(first, second), foot_vel=foot_vel,
+            foot_acc=foot_acc, stance_legs=stance_legs, com_td_target=td_target)
         machine.advance()
         return out
 

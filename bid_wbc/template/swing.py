@@ -2,8 +2,10 @@
 current (moving) foot target, landing at the predicted touch-down time.
 
 Horizontally the foot follows a minimum-jerk quintic blend from its lift-off position to the
-target; vertically the quartic z_floor + 16 h s^2 (1 - s)^2 lifts it by h at mid-swing, with zero
-vertical velocity at lift-off and touch-down (s is the normalised swing time).
+target; vertically the same blend from the lift-off height plus the quartic 16 h s^2 (1 - s)^2
+lifts it by h at mid-swing, with zero vertical velocity at lift-off and touch-down (s is the
+normalised swing time).  A foot lifts off the floor, except at the start of a run when a
+multibody robot's feet hang above it.
 """
 from __future__ import annotations
 
@@ -11,13 +13,46 @@ import numpy as np
 
 
 def swing_position(lift_pos: np.ndarray, target: np.ndarray, t_lift: float, t_land: float,
-                   t: float, lift_height: float, z_floor: float) -> np.ndarray:
+                   t: float, lift_height: float) -> np.ndarray:
     """Swing-foot position (3,) [m] at time ``t`` [s] between lift-off and landing."""
     duration = t_land - t_lift
     s = 1.0 if duration <= 0.0 else min(max((t - t_lift) / duration, 0.0), 1.0)
     blend = s * s * s * (10.0 + s * (-15.0 + 6.0 * s))  # minimum-jerk quintic
-    x0, y0 = float(lift_pos[0]), float(lift_pos[1])
+    x0, y0, z0 = float(lift_pos[0]), float(lift_pos[1]), float(lift_pos[2])
     x1, y1, z1 = float(target[0]), float(target[1]), float(target[2])
     lift = 16.0 * lift_height * s * s * (1.0 - s) ** 2
     return np.array((x0 + (x1 - x0) * blend, y0 + (y1 - y0) * blend,
-                     z_floor + (z1 - z_floor) * blend + lift))
+                     z0 + (z1 - z0) * blend + lift))
+
+
+def swing_state(lift_pos: np.ndarray, target: np.ndarray, t_lift: float, t_land: float,
+                t: float, lift_height: float
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Swing-foot position [m], velocity [m/s] and acceleration [m/s^2] at time ``t`` [s]: the
+    spline of :func:`swing_position` and its analytic time derivatives for the current target
+    and landing time (not differences of positions: the target moves at every replan).
+    Before lift-off and after landing the foot rests (zero velocity and acceleration)."""
+    duration = t_land - t_lift
+    raw = 1.0 if duration <= 0.0 else (t - t_lift) / duration
+    s = min(max(raw, 0.0), 1.0)
+    moving = 0.0 < raw < 1.0
+    x0, y0, z0 = float(lift_pos[0]), float(lift_pos[1]), float(lift_pos[2])
+    x1, y1, z1 = float(target[0]), float(target[1]), float(target[2])
+    u = 1.0 - s
+    blend = s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
+    lift = 16.0 * lift_height * s * s * u * u
+    position = np.array((x0 + (x1 - x0) * blend, y0 + (y1 - y0) * blend,
+                         z0 + (z1 - z0) * blend + lift))
+    if not moving:
+        return position, np.zeros(3), np.zeros(3)
+    rate = 1.0 / duration
+    d_blend = 30.0 * s * s * u * u * rate
+    dd_blend = 60.0 * s * u * (1.0 - 2.0 * s) * rate * rate
+    d_lift = 32.0 * lift_height * s * u * (1.0 - 2.0 * s) * rate
+    dd_lift = 32.0 * lift_height * (1.0 - 6.0 * s + 6.0 * s * s) * rate * rate
+    delta = np.array((x1 - x0, y1 - y0, z1 - z0))
+    velocity = delta * d_blend
+    velocity[2] += d_lift
+    acceleration = delta * dd_blend
+    acceleration[2] += dd_lift
+    return position, velocity, acceleration

@@ -186,3 +186,83 @@ class PointContact(Contact):
     def fallback_force(self, f_leg_des: np.ndarray) -> tuple[np.ndarray, set[str]]:
         """Force used when the QP fails: none [N]."""
         return np.zeros(3), set()
+
+
+class FootContact(Contact):
+    """A foot in stance, made of ``k`` contact points (multibody robots, ``rigid_foot``).
+
+    Each point ``i`` (a frame on the foot, e.g. a sole corner) carries a world-frame force
+    ``f_i`` that enters the dynamics as ``J_i^T f_i``; each is unilateral (``f_i,z >= 0``) and
+    inside the friction pyramid ``|f_i,x|, |f_i,y| <= mu f_i,z``, so the centre of pressure stays
+    in the convex hull of the points (on the sole).  Their sum is at most ``max_force`` times the
+    ramp factor (:meth:`set_ramp`: 0 -> 1 while a contact is added, so the force does not jump).
+
+    The foot does not move: with a flat foot (``k >= 3``) the 6D acceleration of ``frame`` is
+    ``-damping * twist`` (linear rows first, world-aligned); with one point only its linear
+    acceleration is constrained (a point foot can roll).  The damping [1/s] drains the drift of
+    a foot that the simulator lets slide a little.
+    """
+
+    def __init__(self, name: str, frame: str, points: tuple[str, ...], mu: float,
+                 max_force: float, damping: float = 0.0):
+        if not points:
+            raise ValueError(f"FootContact {name!r}: needs at least one contact point")
+        self.name = name
+        self.frame = frame
+        self.points = tuple(points)
+        self.mu = float(mu)
+        self.max_force = float(max_force)
+        self.damping = float(damping)
+        k = len(self.points)
+        self.n_points = k
+        self.spatial = k >= 3
+        self._jacobian = None
+        pyramid = _pyramid_rows(self.mu)
+        rows = np.zeros((5 * k + 1, 3 * k))
+        for i in range(k):
+            rows[i, 3 * i + 2] = 1.0                       # f_i,z >= 0
+            rows[k + 1 + 4 * i:k + 5 + 4 * i, 3 * i:3 * i + 3] = pyramid
+            rows[k, 3 * i + 2] = 1.0                       # sum f_z <= max_force
+        self._in_force = rows
+        self._in_lower = np.concatenate([np.zeros(k), [-np.inf], np.full(4 * k, -np.inf)])
+        self._in_upper = np.concatenate([np.full(k, np.inf), [self.max_force],
+                                         np.zeros(4 * k)])
+        self._groups = (((UNILATERAL, None),) * k + ((None, FORCE_LIMIT),)
+                        + ((None, FRICTION),) * (4 * k))
+        self._eq_force = np.zeros((6 if self.spatial else 3, 3 * k))
+        self._eq_rhs = np.zeros(6 if self.spatial else 3)
+
+    def frames(self):
+        return self.points
+
+    def frames_with_derivatives(self):
+        return () if self.spatial else (self.frame,)
+
+    def spatial_frames(self) -> tuple[str, ...]:
+        """Frames whose 6D Jacobian, twist and drift the state must compute."""
+        return (self.frame,) if self.spatial else ()
+
+    def set_ramp(self, fraction: float) -> None:
+        """Scale the largest total normal force by ``fraction`` in [0, 1]."""
+        self._in_upper[self.n_points] = self.max_force * min(max(fraction, 0.0), 1.0)
+
+    def compute(self, state, layout):
+        if self._jacobian is None or self._jacobian.shape[1] != layout.nv:
+            self._jacobian = np.zeros((3 * self.n_points, layout.nv))
+        for i, point in enumerate(self.points):
+            self._jacobian[3 * i:3 * i + 3] = state.frame_jacobian(point)
+        if self.spatial:
+            eq_vdot = state.frame_jacobian6(self.frame)
+            np.multiply(state.frame_twist(self.frame), -self.damping, out=self._eq_rhs)
+            self._eq_rhs -= state.frame_drift6(self.frame)
+        else:
+            eq_vdot = state.frame_jacobian(self.frame)
+            np.multiply(state.frame_velocity(self.frame), -self.damping, out=self._eq_rhs)
+            self._eq_rhs -= state.frame_drift(self.frame)
+        return ContactRows(self._jacobian, eq_vdot, self._eq_force, self._eq_rhs,
+                           layout.accel_scale, self._in_force, self._in_lower, self._in_upper,
+                           self._groups)
+
+    def fallback_force(self, f_leg_des: np.ndarray) -> tuple[np.ndarray, set[str]]:
+        """Force used when the QP fails: none [N] (the previous solution is reused instead)."""
+        return np.zeros(3 * self.n_points), set()

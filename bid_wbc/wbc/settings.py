@@ -22,6 +22,16 @@ robots.  Every key is optional; unknown keys and out-of-range values raise
     strict = false               # true: raise NoSolutionFound instead of the fallback
     # mu = 1.0                   # override robot.toml [contact] mu [-]
     # max_leg_force = 10000.0    # override robot.toml [contact] max_leg_force [N]
+    # --- multibody robots with feet (contact model "rigid_foot")
+    w_torso = 0.0                # torso orientation: angular acceleration PD to the heading
+    torso_kp = 200.0             # [1/s^2]
+    torso_kd = 30.0              # [1/s]
+    angular_momentum_kp = 0.0    # stance: angular momentum rate = I_G (kp e - kd w_err) [1/s^2]
+    angular_momentum_kd = 0.0    # [1/s]   (e: torso orientation error; 0, 0: rate -> 0)
+    contact_damping = 20.0       # stance foot acceleration = -damping * its velocity [1/s]
+    contact_ramp_time = 0.01     # a new contact's force limit ramps from 0 over this [s]
+    # Per-phase weights: tables [wbc.stance] and [wbc.flight] override any weight (w_*) in
+    # that phase, e.g.  [wbc.flight]  w_torso = 0.01
 """
 from __future__ import annotations
 
@@ -29,6 +39,13 @@ from dataclasses import dataclass, fields, replace
 
 from ..errors import ConfigError
 from ..tomlio import check_keys, finite_float, number
+
+WEIGHTS = ("w_momentum", "w_angular_momentum", "w_swing_foot", "w_posture", "w_torso")
+"""Task weights that ``[wbc.stance]`` / ``[wbc.flight]`` may override."""
+_NON_NEGATIVE = ("w_angular_momentum", "w_swing_foot", "w_posture", "reg_acceleration",
+                 "reg_force", "reg_torque", "swing_kp", "swing_kd", "posture_kp", "posture_kd",
+                 "w_torso", "torso_kp", "torso_kd", "angular_momentum_kp",
+                 "angular_momentum_kd", "contact_damping", "contact_ramp_time")
 
 
 @dataclass(frozen=True)
@@ -56,12 +73,26 @@ class WbcSettings:
     strict: bool = False
     mu: float | None = None            # [-] overrides the robot's mu when set
     max_leg_force: float | None = None  # [N] overrides the robot's max_leg_force when set
+    w_torso: float = 0.0
+    torso_kp: float = 200.0   # [1/s^2]
+    torso_kd: float = 30.0    # [1/s]
+    angular_momentum_kp: float = 0.0  # [1/s^2]
+    angular_momentum_kd: float = 0.0  # [1/s]
+    contact_damping: float = 20.0     # [1/s]
+    contact_ramp_time: float = 0.01   # [s]
+    stance: tuple[tuple[str, float], ...] = ()  # per-phase weight overrides ((name, value), ...)
+    flight: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
-        for name in ("w_angular_momentum", "w_swing_foot", "w_posture", "reg_acceleration",
-                     "reg_force", "reg_torque", "swing_kp", "swing_kd", "posture_kp",
-                     "posture_kd"):
+        for name in _NON_NEGATIVE:
             finite_float(getattr(self, name), f"wbc.{name}", minimum=0.0)
+        for phase in ("stance", "flight"):
+            for name, value in getattr(self, phase):
+                if name not in WEIGHTS:
+                    raise ConfigError(f"wbc.{phase}.{name}", value,
+                                      f"unknown weight; weights: {', '.join(WEIGHTS)}")
+                finite_float(value, f"wbc.{phase}.{name}", minimum=0.0,
+                             strict_min=name == "w_momentum")
         finite_float(self.w_momentum, "wbc.w_momentum", minimum=0.0, strict_min=True)
         finite_float(self.eps_abs, "wbc.eps_abs", minimum=0.0, maximum=1e-2, strict_min=True)
         if isinstance(self.max_iter, bool) or not isinstance(self.max_iter, int) \
@@ -74,6 +105,13 @@ class WbcSettings:
             if value is not None:
                 finite_float(value, f"wbc.{name}", minimum=0.0, strict_min=True)
 
+    def weight(self, name: str, phase: str) -> float:
+        """Weight ``name`` (one of :data:`WEIGHTS`) in ``phase`` ("stance" or "flight")."""
+        for key, value in getattr(self, phase):
+            if key == name:
+                return value
+        return getattr(self, name)
+
     def with_strict(self, strict: bool = True) -> "WbcSettings":
         """A copy with ``strict`` set (raise :class:`NoSolutionFound` instead of the fallback)."""
         return replace(self, strict=strict)
@@ -84,6 +122,16 @@ class WbcSettings:
         table = dict(table or {})
         names = {f.name for f in fields(cls)}
         check_keys(table, names, "wbc", source or "")
+        phases = {}
+        for phase in ("stance", "flight"):
+            sub = table.pop(phase, {})
+            if not isinstance(sub, dict):
+                raise ConfigError(f"wbc.{phase}", sub, "must be a table of weights", source)
+            check_keys(sub, set(WEIGHTS), f"wbc.{phase}", source or "")
+            phases[phase] = tuple((name, number(sub, name, f"wbc.{phase}", source, minimum=0.0,
+                                                strict_min=name == "w_momentum"))
+                                  for name in sorted(sub))
+        names -= {"stance", "flight"}
         values: dict = {}
         defaults = cls()
         for name in names:
@@ -106,4 +154,4 @@ class WbcSettings:
                                       maximum=1e-2 if name == "eps_abs" else None)
             else:
                 values[name] = number(table, name, "wbc", source, default=default, minimum=0.0)
-        return cls(**values)
+        return cls(**values, **phases)

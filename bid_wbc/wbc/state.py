@@ -9,7 +9,8 @@
 * for the registered frames only: ``computeJointJacobians``, ``updateFramePlacements`` -> frame
   position and LOCAL_WORLD_ALIGNED Jacobian; for frames registered with ``derivatives=True``
   also ``forwardKinematics(q, v, 0)`` -> frame velocity and the classical-acceleration drift
-  Jdot v (the frame acceleration at v_dot = 0).
+  Jdot v (the frame acceleration at v_dot = 0); for frames registered with ``spatial=True``
+  the same in 6D (linear rows first) and the frame's rotation.
 """
 from __future__ import annotations
 
@@ -56,12 +57,25 @@ class WbcState:
         self._triu = np.triu_indices(nv, 1)
         self._lower = (self._triu[1], self._triu[0])
         self._derivatives: set[str] = set()
+        self._spatial: dict[str, int] = {}
+        self._jacobian6: dict[str, np.ndarray] = {}
+        self._twist: dict[str, np.ndarray] = {}
+        self._drift6: dict[str, np.ndarray] = {}
+        self._rotation: dict[str, np.ndarray] = {}
         self._square, self._wide = (nv, nv), (6, nv)
         self.updated = False
 
-    def register_frame(self, name: str, derivatives: bool = False) -> None:
+    def register_frame(self, name: str, derivatives: bool = False, spatial: bool = False) -> None:
         """Ask for the position and Jacobian of frame ``name`` at every :meth:`update`, and for
-        its velocity and drift Jdot v too when ``derivatives`` is True."""
+        its velocity and drift Jdot v too when ``derivatives`` is True; ``spatial`` adds the 6D
+        Jacobian, twist and drift (linear rows first, LOCAL_WORLD_ALIGNED) and the rotation."""
+        if spatial and name not in self._spatial:
+            self._spatial[name] = self.robot.frame_id(name)
+            self._jacobian6[name] = np.zeros((6, self.model.nv))
+            self._twist[name] = np.zeros(6)
+            self._drift6[name] = np.zeros(6)
+            self._rotation[name] = np.eye(3)
+            derivatives = True
         if name not in self._frames:
             self._frames[name] = self.robot.frame_id(name)
             self._jacobian[name] = np.zeros((3, self.model.nv))
@@ -105,6 +119,13 @@ class WbcState:
                                                                    _LWA).linear
                     self._drift[name][:] = pin.getFrameClassicalAcceleration(
                         model, data, frame_id, _LWA).linear
+            for name, frame_id in self._spatial.items():
+                self._jacobian6[name][:] = pin.getFrameJacobian(model, data, frame_id,
+                                                                _LWA).reshape(self._wide)
+                self._twist[name][:] = pin.getFrameVelocity(model, data, frame_id, _LWA).vector
+                self._drift6[name][:] = pin.getFrameClassicalAcceleration(model, data, frame_id,
+                                                                          _LWA).vector
+                self._rotation[name][:] = data.oMf[frame_id].rotation
         self.updated = True
 
     @property
@@ -124,6 +145,28 @@ class WbcState:
     def frame_velocity(self, name: str) -> np.ndarray:
         """World linear velocity of a frame registered with ``derivatives=True`` [m/s]."""
         return self._velocity[name]
+
+    def frame_jacobian6(self, name: str) -> np.ndarray:
+        """(6, nv) Jacobian of a frame registered with ``spatial=True`` (linear rows first,
+        LOCAL_WORLD_ALIGNED)."""
+        return self._jacobian6[name]
+
+    def frame_twist(self, name: str) -> np.ndarray:
+        """(6,) linear [m/s] and angular [rad/s] world-aligned velocity of a spatial frame."""
+        return self._twist[name]
+
+    def frame_drift6(self, name: str) -> np.ndarray:
+        """(6,) classical acceleration of a spatial frame at v_dot = 0 [m/s^2, rad/s^2]."""
+        return self._drift6[name]
+
+    def frame_rotation(self, name: str) -> np.ndarray:
+        """(3, 3) world rotation of a spatial frame."""
+        return self._rotation[name]
+
+    @property
+    def com_velocity(self) -> np.ndarray:
+        """CoM velocity [m/s] (the centroidal map's linear rows times v, over the mass)."""
+        return self.centroidal_map[:3] @ self.v / self.robot.mass
 
     def frame_drift(self, name: str) -> np.ndarray:
         """Classical acceleration at v_dot = 0, i.e. Jdot v [m/s^2], of a frame registered with

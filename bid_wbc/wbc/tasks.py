@@ -68,7 +68,7 @@ class LinearMomentumTask(Task):
 
 
 class AngularMomentumTask(Task):
-    """Rate of the centroidal angular momentum equals a target (default 0) [N m]."""
+    """Rate of the centroidal angular momentum equals ``target`` (default 0) [N m]."""
 
     name = "angular_momentum"
 
@@ -117,6 +117,45 @@ class FramePositionTask(Task):
         desired = (self.acceleration + self.kp * (self.position - state.frame_position(self.frame))
                    + self.kd * (self.velocity - state.frame_velocity(self.frame)))
         return A, desired - state.frame_drift(self.frame)
+
+
+class FrameOrientationTask(Task):
+    """Frame angular acceleration follows a PD on its orientation [rad/s^2] (torso, swing foot).
+
+    ``J_w v_dot + (Jdot v)_w = w_dot_ref + kp log3(R_ref R^T) + kd (w_ref - w)``, all in the
+    world frame.  The frame must be registered with ``spatial=True``.
+    """
+
+    name = "frame_orientation"
+
+    def __init__(self, frame: str, weight: float, kp: float, kd: float):
+        super().__init__(weight)
+        self.frame = frame
+        self.name = f"frame_orientation:{frame}"
+        self.kp = float(kp)
+        self.kd = float(kd)
+        self.rotation = np.eye(3)
+        self.angular_velocity = np.zeros(3)
+        self.angular_acceleration = np.zeros(3)
+
+    def set_reference(self, rotation: np.ndarray, angular_velocity: np.ndarray | None = None,
+                      angular_acceleration: np.ndarray | None = None) -> None:
+        """Reference rotation (3, 3), angular velocity [rad/s] and acceleration [rad/s^2]."""
+        self.rotation[:] = rotation
+        self.angular_velocity[:] = 0.0 if angular_velocity is None else angular_velocity
+        self.angular_acceleration[:] = 0.0 if angular_acceleration is None else angular_acceleration
+
+    def error(self, state: WbcState) -> np.ndarray:
+        """Orientation error log3(R_ref R^T) (3,) [rad], world frame."""
+        return pin.log3(self.rotation @ state.frame_rotation(self.frame).T)
+
+    def compute(self, state, layout):
+        A = np.zeros((3, layout.n))
+        A[:, layout.vdot] = state.frame_jacobian6(self.frame)[3:]
+        omega = state.frame_twist(self.frame)[3:]
+        desired = (self.angular_acceleration + self.kp * self.error(state)
+                   + self.kd * (self.angular_velocity - omega))
+        return A, desired - state.frame_drift6(self.frame)[3:]
 
 
 class PostureTask(Task):

@@ -1,0 +1,186 @@
+"""What the loop drives each tick: a plant and the tracker that turns the template's output into
+that plant's command.
+
+* :class:`PointMassPipeline`: the paper's point mass; the tracker (direct, projection (29) or the
+  whole-body QP on the point-mass model) gives the leg force; touch-down is the paper's CoM event.
+* :class:`MultibodyPipeline`: a URDF robot with feet (``rigid_foot``) simulated in MuJoCo; the
+  CoM state comes from Pinocchio on the measured ``q``, ``v``; the whole-body QP
+  (:class:`~bid_wbc.wbc.multibody.MultibodyController`) gives the joint torques; touch-down is
+  sensed from the feet's contacts.
+
+Both offer ``plant``, ``sensed_contact``, :meth:`com_state`, :meth:`feet`, :meth:`track` and
+:meth:`fall_reason`; :func:`bid_wbc.run.simulate` is the one loop over them.
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from .config import ControllerConfig
+from .errors import ConfigError
+from .log import multibody_fields
+from .sim import PointMassBiped
+from .sim.plant import Measurement
+from .sim.point_mass import PointMassCommand
+from .template import Joystick, TemplateOutput
+from .tracking import DirectTracker, ProjectionTracker, WbcTracker
+
+MAX_TILT = math.radians(60.0)  # a torso tilted further than this has fallen
+
+
+class TickResult(NamedTuple):
+    """The tracker's answer for one tick: the plant ``command``, the contact force it plans on
+    the robot ``f_contact`` (3,) [N], QP status / iterations / binding groups, joint torques
+    ``tau`` (n_actuated,) [N m] (empty for the point mass)."""
+
+    command: object
+    f_contact: np.ndarray
+    qp_status: int
+    qp_iterations: int
+    qp_active: int
+    tau: np.ndarray
+
+
+def wbc_settings(controller: ControllerConfig, strict: bool):
+    """The controller's ``[wbc]`` table as :class:`~bid_wbc.wbc.WbcSettings`."""
+    from .wbc import WbcSettings
+
+    settings = WbcSettings.from_table(controller.wbc,
+                                      str(controller.path) if controller.path else None)
+    return settings.with_strict(True) if strict else settings
+
+
+def check_mass(controller: ControllerConfig, robot) -> None:
+    """The template plans the CoM force for its mass: it must be the robot's."""
+    params = controller.template
+    if abs(robot.mass - params.mass) > 1e-6 * params.mass:
+        raise ConfigError("template.mass", params.mass,
+                          f"must equal the mass of robot {robot.name!r} ({robot.mass:g} kg): the "
+                          "template plans the CoM force for this mass", str(controller.path))
+
+
+class PointMassPipeline:
+    """The paper's point mass and one of its trackers ("qp", "projection", "direct")."""
+
+    sensed_contact = False
+
+    def __init__(self, controller: ControllerConfig, tracker: str, robot, com_pos, com_vel,
+                 feet: np.ndarray, dt: float, strict_qp: bool = False):
+        params = controller.template
+        self.plant = PointMassBiped(params.mass, params.gravity, com_pos, com_vel, feet, dt)
+        if tracker == "direct":
+            self.tracker = DirectTracker()
+        elif tracker == "projection":
+            self.tracker = ProjectionTracker()
+        else:
+            check_mass(controller, robot)
+            self.tracker = WbcTracker(robot, wbc_settings(controller, strict_qp), params.mass,
+                                      params.gravity)
+        self._empty = np.zeros(0)
+        self._feet = np.array(feet, dtype=float)
+
+    def log_fields(self) -> dict:
+        return {}
+
+    def com_state(self, meas: Measurement) -> tuple[np.ndarray, np.ndarray]:
+        """The point mass measures its CoM directly (q, v of its translation root)."""
+        return meas.q, meas.v
+
+    def feet(self) -> np.ndarray | None:
+        """Measured feet for the template's swing splines: None (the massless feet are where
+        the template put them)."""
+        return None
+
+    def track(self, meas: Measurement, out: TemplateOutput, com_pos, com_vel, joystick: Joystick,
+              yaw_rate: float) -> tuple[TickResult, np.ndarray]:
+        """The leg force for this tick, and where the feet are during it (2, 3) [m]."""
+        feet = out.foot_refs  # massless feet follow their references; the stance foot is held
+        stance_foot = feet[out.stance_leg] if out.stance_leg >= 0 else None
+        tracked = self.tracker.track(com_pos, com_vel, stance_foot, out.f_leg_des)
+        command = PointMassCommand(tracked.f_leg, feet, out.stance_leg)
+        return TickResult(command, tracked.f_leg, tracked.qp_status, tracked.qp_iterations,
+                          tracked.qp_active, self._empty), feet
+
+    def applied_force(self, meas_after: Measurement, tick: TickResult) -> np.ndarray:
+        """Leg force that acted on the CoM during the tick [N]."""
+        return tick.f_contact
+
+    def fall_reason(self, meas: Measurement) -> str | None:
+        return None
+
+    def write_log(self, arrays: dict, k: int, meas: Measurement, tick: TickResult,
+                  meas_after: Measurement) -> None:
+        return None
+
+
+class MultibodyPipeline:
+    """A URDF robot with feet in MuJoCo, tracked by the whole-body QP (torques)."""
+
+    sensed_contact = True
+
+    def __init__(self, controller: ControllerConfig, robot, com_pos, com_vel, dt: float,
+                 strict_qp: bool = False):
+        from .sim.mujoco_plant import MujocoPlant
+        from .wbc.multibody import MultibodyController
+
+        check_mass(controller, robot)
+        params = controller.template
+        self.robot = robot
+        self.wbc = MultibodyController(robot, wbc_settings(controller, strict_qp),
+                                       params.gravity)
+        q0 = robot.configuration_from_com(com_pos)
+        v0 = robot.velocity_from_com(com_vel)
+        self.plant = MujocoPlant(robot, dt, q0, v0)
+        self.initial_feet = self.wbc_feet_at(q0, v0)
+
+    def wbc_feet_at(self, q, v) -> np.ndarray:
+        self.wbc.observe(q, v)
+        return self.wbc.foot_positions()
+
+    def log_fields(self) -> dict:
+        robot = self.robot
+        return multibody_fields(robot.nq, robot.nv, robot.n_actuated)
+
+    def com_state(self, meas: Measurement) -> tuple[np.ndarray, np.ndarray]:
+        """CoM position [m] and velocity [m/s] from Pinocchio on the measured q, v."""
+        return self.wbc.observe(meas.q, meas.v)
+
+    def feet(self) -> np.ndarray:
+        """(2, 3) sole centres at the observed state [m]."""
+        return self.wbc.foot_positions()
+
+    def track(self, meas: Measurement, out: TemplateOutput, com_pos, com_vel, joystick: Joystick,
+              yaw_rate: float) -> tuple[TickResult, np.ndarray]:
+        from .tracking import active_bits
+        from .wbc.multibody import FootCommand, SwingReference
+
+        swing = {leg: SwingReference(out.foot_refs[leg], out.foot_vel[leg], out.foot_acc[leg])
+                 for leg in (0, 1) if leg not in out.stance_legs}
+        age = np.full(2, out.t_stance)
+        command = FootCommand(out.stance_legs, out.f_com_des, age, swing, joystick.yaw, yaw_rate)
+        result = self.wbc.solve(command)
+        tick = TickResult(result.tau, result.f_contact, int(result.status), result.iterations,
+                          active_bits(result.active), result.tau)
+        return tick, self.wbc.foot_positions()
+
+    def applied_force(self, meas_after: Measurement, tick: TickResult) -> np.ndarray:
+        """Ground force that acted on the robot during the tick (MuJoCo's contacts) [N]."""
+        return meas_after.foot_force.sum(axis=0)
+
+    def fall_reason(self, meas: Measurement) -> str | None:
+        """A torso tilted more than 60 degrees has fallen."""
+        rotation = self.wbc.torso_rotation()
+        tilt = math.acos(min(1.0, max(-1.0, rotation[2, 2])))
+        if tilt > MAX_TILT:
+            return f"torso tilt {math.degrees(tilt):.0f} degrees exceeds 60"
+        return None
+
+    def write_log(self, arrays: dict, k: int, meas: Measurement, tick: TickResult,
+                  meas_after: Measurement) -> None:
+        arrays["q"][k] = meas.q
+        arrays["v"][k] = meas.v
+        arrays["tau"][k] = tick.tau
+        arrays["foot_contact"][k] = meas.foot_contact
+        arrays["foot_force"][k] = meas_after.foot_force

@@ -1,0 +1,48 @@
+"""The one interface every simulated robot (plant) offers the closed loop.
+
+A plant gives what a real robot's sensors give and takes what a real robot's actuators take:
+
+* :meth:`Plant.measure` -> :class:`Measurement`: base pose and twist and joint positions and
+  velocities as Pinocchio's ``q``, ``v``; a contact flag per foot; the measured ground force on
+  each foot (for logs and checks, never for the controller's state estimate);
+* :meth:`Plant.step` applies a command (a CoM force [N] for the point mass, joint torques [N m]
+  for a multibody robot) and an external world-frame force [N] on the base for one control
+  period.
+
+The template and the tracker never see the simulator: the loop (:mod:`bid_wbc.run`) computes the
+CoM state from ``q``, ``v`` with Pinocchio.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple, Protocol
+
+import numpy as np
+
+
+class Measurement(NamedTuple):
+    """What the plant's sensors give at the start of a control tick.
+
+    Attributes:
+        q: (nq,) Pinocchio configuration (free flyer: [x, y, z, qx, qy, qz, qw, joints]).
+        v: (nv,) Pinocchio velocity (free flyer: base linear and angular velocity in the base
+            frame, then the joint velocities).
+        foot_contact: (2,) bool, left and right foot touch the ground.
+        foot_force: (2, 3) ground force on the left and right foot, world frame [N].
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    foot_contact: np.ndarray
+    foot_force: np.ndarray
+
+
+class Plant(Protocol):
+    """A simulated robot stepped by the loop once per control period ``dt`` [s]."""
+
+    dt: float
+
+    def measure(self) -> Measurement:
+        """The sensor values at the current time."""
+
+    def step(self, command: np.ndarray, f_ext: np.ndarray) -> None:
+        """Apply ``command`` and the external force ``f_ext`` (3,) [N] for one period."""

@@ -1,0 +1,265 @@
+"""Whole-body control of a multibody robot with feet (contact model ``rigid_foot``).
+
+:class:`MultibodyController` is called by the loop in two steps per tick:
+
+* :meth:`MultibodyController.observe` runs Pinocchio once on the measured ``q``, ``v`` and
+  returns the CoM position and velocity the template plans from;
+* :meth:`MultibodyController.solve` takes a :class:`FootCommand` (the template's desired CoM
+  force, which feet are in stance, the swing-foot references, the heading) and returns the joint
+  torques of a :class:`MultibodyResult`.
+
+The QP is the one of :mod:`bid_wbc.wbc.qp` over ``[v_dot, corner forces, torques]``:
+
+* every stance foot is a :class:`~bid_wbc.wbc.contacts.FootContact` (its contact points, each
+  unilateral and in the friction pyramid; the foot does not accelerate);
+* tasks: the centroidal linear momentum rate = F_CoM,des (28) in stance; the centroidal angular
+  momentum rate = I_G (kp e - kd (w - w_ref)) in stance, e the torso's orientation error
+  (the feet's centre of pressure gives the moment, so the attitude is held without changing the
+  CoM force); the torso orientation (heading = the joystick's yaw, its yaw rate fed forward);
+  swing feet: position PD on the template's spline (analytic velocity and acceleration) and,
+  for flat feet, orientation (flat, yaw = heading); posture; regularisation.  Each weight may
+  differ between stance and flight (:meth:`WbcSettings.weight`).
+* torque limits from the URDF or robot.toml; a new contact's force limit ramps from 0 to
+  ``max_leg_force`` over ``contact_ramp_time``.
+
+On a solver failure the previous tick's torques are reused (``qp_status`` 2, fallback) or, in
+strict mode, :class:`~bid_wbc.wbc.qp.NoSolutionFound` is raised.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import BidError
+from ..robot import LEGS, RobotModel
+from .contacts import FORCE_LIMIT, FRICTION, UNILATERAL, FootContact
+from .controller import TORQUE_LIMIT, QpStatus
+from .layout import VariableLayout
+from .qp import NoSolutionFound, QpBuilder, QpProblem
+from .settings import WbcSettings
+from .solver import QpSolver
+from .state import WbcState
+from .tasks import (AngularMomentumTask, FrameOrientationTask, FramePositionTask,
+                    LinearMomentumTask, PostureTask, RegularisationTask, Task)
+
+
+class SwingReference(NamedTuple):
+    """Reference of a swing foot's sole frame: position [m], velocity [m/s], acceleration
+    [m/s^2], world frame."""
+
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+
+
+@dataclass
+class FootCommand:
+    """What the template asks of the whole body for one tick.
+
+    Attributes:
+        stance_legs: legs in stance (0 left, 1 right; both for two-foot hopping; empty in flight).
+        f_com_des: (3,) desired net force on the CoM, F_CoM,des = F_leg,des + m g [N] (28).
+        contact_age: (2,) time since each foot's stance began [s] (drives the force ramp).
+        swing: {leg: SwingReference} for the feet in swing.
+        heading: desired torso and foot yaw [rad]; ``yaw_rate`` [rad/s] fed forward.
+    """
+
+    stance_legs: tuple[int, ...]
+    f_com_des: np.ndarray
+    contact_age: np.ndarray
+    swing: dict
+    heading: float = 0.0
+    yaw_rate: float = 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class MultibodyResult:
+    """Output of one tick: joint torques ``tau`` (n_actuated,) [N m] in Pinocchio's joint order,
+    the ground force on each foot ``foot_force`` (2, 3) [N] planned by the QP (world frame),
+    ``v_dot`` (nv,), the status and iteration count, and the binding inequality groups."""
+
+    tau: np.ndarray
+    foot_force: np.ndarray
+    v_dot: np.ndarray
+    status: QpStatus
+    iterations: int
+    active: frozenset
+
+    @property
+    def f_contact(self) -> np.ndarray:
+        """Total ground force on the robot (3,) [N]."""
+        return self.foot_force.sum(axis=0)
+
+
+def _root_body_frame(robot: RobotModel) -> str:
+    for frame in robot.model.frames:
+        if frame.type == pin.FrameType.BODY and frame.parentJoint == 1:
+            return frame.name
+    raise BidError(f"robot {robot.name!r}: no body frame on the root joint")
+
+
+def _yaw_rotation(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+class MultibodyController:
+    """Task-space inverse dynamics for a free-flyer robot with ``rigid_foot`` feet."""
+
+    def __init__(self, robot: RobotModel, settings: WbcSettings | None = None,
+                 gravity: float = 9.81, *, strict: bool | None = None):
+        if robot.root_joint != "free_flyer" or robot.n_actuated == 0:
+            raise BidError(f"robot {robot.name!r}: the multibody controller needs a free-flyer "
+                           "robot with actuated joints")
+        self.robot = robot
+        s = self.settings = settings or WbcSettings()
+        self.strict = s.strict if strict is None else bool(strict)
+        mu = s.mu if s.mu is not None else robot.mu
+        max_force = s.max_leg_force if s.max_leg_force is not None else robot.max_leg_force
+        self.model = pin.Model(robot.model)
+        self.model.gravity.linear = np.array([0.0, 0.0, -float(gravity)])
+        self.state = state = WbcState(robot, self.model)
+        self.foot_frames = robot.foot_frames
+        self.feet: list[FootContact] = []
+        for leg, frame, points in zip(LEGS, robot.foot_frames, robot.contact_frames):
+            points = tuple(points)
+            contact_frame = frame if len(points) >= 3 else points[0]
+            self.feet.append(FootContact(leg, contact_frame, points, mu, max_force,
+                                         s.contact_damping))
+        self.flat_feet = all(foot.spatial for foot in self.feet)
+        for foot in self.feet:
+            for point in foot.points:
+                state.register_frame(point)
+            for frame in foot.frames_with_derivatives():
+                state.register_frame(frame, derivatives=True)
+            for frame in foot.spatial_frames():
+                state.register_frame(frame, spatial=True)
+        self.torso_frame = _root_body_frame(robot)
+        state.register_frame(self.torso_frame, spatial=True)
+        scale = max(float(gravity), 1e-3)
+        self._scales = (scale, robot.mass * scale, robot.mass * scale)
+        self.momentum = LinearMomentumTask(s.w_momentum)
+        self.angular = AngularMomentumTask(s.w_angular_momentum)
+        self.torso = FrameOrientationTask(self.torso_frame, s.w_torso, s.torso_kp, s.torso_kd)
+        self.swing_position = [FramePositionTask(frame, s.w_swing_foot, s.swing_kp, s.swing_kd)
+                               for frame in robot.foot_frames]
+        for frame in robot.foot_frames:
+            state.register_frame(frame, derivatives=True, spatial=self.flat_feet)
+        self.swing_orientation = [FrameOrientationTask(frame, s.w_swing_foot, s.swing_kp,
+                                                       s.swing_kd)
+                                  for frame in robot.foot_frames] if self.flat_feet else []
+        self.posture = PostureTask(robot.posture, robot.root_nv, s.w_posture, s.posture_kp,
+                                   s.posture_kd)
+        self.regularisation = RegularisationTask(s.reg_acceleration, s.reg_force, s.reg_torque)
+        self.solver = QpSolver(s.eps_abs, s.max_iter)
+        self._builders: dict[tuple, QpBuilder] = {}
+        self._last_tau = np.zeros(robot.n_actuated)
+        self.last_problem: QpProblem | None = None
+
+    # ------------------------------------------------------------------ per tick
+    def observe(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Run Pinocchio on the measured state; return the CoM position [m] and velocity [m/s]."""
+        self.state.update(q, v)
+        return self.state.com, self.state.com_velocity
+
+    def foot_positions(self) -> np.ndarray:
+        """(2, 3) world positions of the foot frames (sole centres) at the observed state [m]."""
+        return np.array([self.state.frame_position(frame) for frame in self.foot_frames])
+
+    def torso_rotation(self) -> np.ndarray:
+        """(3, 3) world rotation of the torso at the observed state."""
+        return self.state.frame_rotation(self.torso_frame)
+
+    def solve(self, command: FootCommand) -> MultibodyResult:
+        """The torques for this tick (call :meth:`observe` first)."""
+        problem, contacts = self._prepare(command)
+        out = self.solver.solve(problem)
+        layout = problem.layout
+        foot_force = np.zeros((2, 3))
+        if out.solved:
+            x = out.x * layout.scale
+            for index, contact in enumerate(contacts):
+                leg = LEGS.index(contact.name)
+                foot_force[leg] = x[layout.force(index)].reshape(-1, 3).sum(axis=0)
+            tau = x[layout.tau].copy()
+            self._last_tau[:] = tau
+            active = frozenset(self.solver.active_groups(problem, out.z))
+            return MultibodyResult(tau, foot_force, x[layout.vdot].copy(), QpStatus.SOLVED,
+                                   out.iterations, active)
+        if self.strict:
+            raise NoSolutionFound(problem.copy(), out.status, out.iterations)
+        return MultibodyResult(self._last_tau.copy(), foot_force, np.zeros(self.model.nv),
+                               QpStatus.FALLBACK, out.iterations, frozenset())
+
+    # ------------------------------------------------------------------ internals
+    def _prepare(self, command: FootCommand):
+        s, state = self.settings, self.state
+        phase = "stance" if command.stance_legs else "flight"
+        f_com_des = np.asarray(command.f_com_des, dtype=float)
+        if f_com_des.shape != (3,) or not math.isfinite(f_com_des @ f_com_des):
+            raise BidError(f"f_com_des = {command.f_com_des!r}: must be 3 finite numbers")
+        contacts = []
+        for leg in sorted(command.stance_legs):
+            foot = self.feet[leg]
+            ramp = 1.0 if s.contact_ramp_time <= 0 else \
+                (command.contact_age[leg] + 1e-12) / s.contact_ramp_time
+            foot.set_ramp(ramp)
+            contacts.append(foot)
+        heading = _yaw_rotation(command.heading)
+        yaw_rate = np.array([0.0, 0.0, command.yaw_rate])
+        tasks: list[Task] = [self.regularisation]
+        torso = self.torso
+        torso.weight = s.weight("w_torso", phase)
+        torso.set_reference(heading, yaw_rate)
+        if torso.weight > 0:
+            tasks.append(torso)
+        if contacts:
+            self.momentum.weight = s.weight("w_momentum", phase)
+            self.momentum.set_target(f_com_des)
+            tasks.append(self.momentum)
+        angular = self.angular
+        angular.weight = s.weight("w_angular_momentum", phase)
+        if angular.weight > 0:
+            if contacts and (s.angular_momentum_kp or s.angular_momentum_kd):
+                rotation = state.frame_rotation(self.torso_frame)
+                # locked centroidal inertia I_G: A_g maps the base's local angular velocity
+                # to the angular momentum, so I_G = A_g[3:, 3:6] R^T
+                inertia = state.centroidal_map[3:, 3:6] @ rotation.T
+                omega = state.frame_twist(self.torso_frame)[3:]
+                angular.target[:] = inertia @ (s.angular_momentum_kp * torso.error(state)
+                                               - s.angular_momentum_kd * (omega - yaw_rate))
+            else:
+                angular.target[:] = 0.0
+            tasks.append(angular)
+        w_swing = s.weight("w_swing_foot", phase)
+        for leg, reference in command.swing.items():
+            if leg in command.stance_legs or w_swing <= 0:
+                continue
+            task = self.swing_position[leg]
+            task.weight = w_swing
+            task.set_reference(reference.position, reference.velocity, reference.acceleration)
+            tasks.append(task)
+            if self.swing_orientation:
+                flat = self.swing_orientation[leg]
+                flat.weight = w_swing
+                flat.set_reference(heading, yaw_rate)
+                tasks.append(flat)
+        self.posture.weight = s.weight("w_posture", phase)
+        if self.posture.weight > 0:
+            tasks.append(self.posture)
+        key = tuple(c.name for c in contacts)
+        builder = self._builders.get(key)
+        if builder is None:
+            layout = VariableLayout(self.model.nv, key, self.robot.n_actuated, *self._scales,
+                                    contact_points=tuple(c.n_points for c in contacts))
+            builder = QpBuilder(layout, contacts, state, self.robot.torque_limits)
+            self._builders[key] = builder
+        self.last_problem = builder.build(state, tasks, contacts)
+        return self.last_problem, contacts
+
+
+ACTIVE_NAMES = (UNILATERAL, FRICTION, FORCE_LIMIT, TORQUE_LIMIT)
