@@ -8,13 +8,13 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
-from .config import ControllerConfig, load_controller
+from .config import GAITS, ControllerConfig, load_controller
 from .errors import BidError, ConfigError, NoPlanError
 from .log import LogBuffer, save_log
 from .scenario import Scenario, load_scenario
@@ -31,9 +31,11 @@ class RunOptions:
     """How the loop runs.
 
     ``tracker``: "qp" (whole-body QP, default), "projection" (29) or "direct" (no projection);
-    ``robot``: robot description for the QP; ``max_leg_length`` [m]: optional leg-length limit
-    of the simulator (None: unlimited, as in the paper); ``record_plan``: log the planned CoM
-    path (``com_plan``) for viewers; ``strict_qp``: raise instead of using the QP fallback.
+    ``robot``: robot description (a robot with ``rigid_foot`` feet runs in MuJoCo);
+    ``max_leg_length`` [m]: optional leg-length limit of the point mass (None: unlimited, as in
+    the paper); ``record_plan``: log the planned CoM path (``com_plan``) for viewers;
+    ``strict_qp``: raise instead of using the QP fallback; ``gait``: overrides the
+    controller's ``template.gait`` ("alternating" or "two_feet").
     """
 
     tracker: str = "qp"
@@ -41,10 +43,13 @@ class RunOptions:
     max_leg_length: float | None = None
     record_plan: bool = False
     strict_qp: bool = False
+    gait: str | None = None
 
     def __post_init__(self) -> None:
         if self.tracker not in TRACKERS:
             raise ConfigError("tracker", self.tracker, f"one of {', '.join(TRACKERS)}")
+        if self.gait is not None and self.gait not in GAITS:
+            raise ConfigError("gait", self.gait, f"one of {', '.join(GAITS)}")
         if self.max_leg_length is not None and not (math.isfinite(self.max_leg_length)
                                                     and self.max_leg_length > 0):
             raise ConfigError("max_leg_length", self.max_leg_length, "must be > 0 [m]")
@@ -126,6 +131,8 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
     elif isinstance(scenario, str):
         scenario = load_scenario(scenario)
     options = options or RunOptions()
+    if options.gait is not None and options.gait != controller.template.gait:
+        controller = replace(controller, template=replace(controller.template, gait=options.gait))
     params = controller.template
     dt = scenario.dt
     n_ticks = int(round(scenario.duration / dt))
@@ -164,7 +171,7 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
         if out.stance_leg >= 0:
             if out.t_stance == 0.0:
                 stance_steps += 1
-            foot = feet[out.stance_leg] if out.stance_leg < 2 else feet.mean(axis=0)
+            foot = feet[out.stance_leg] if len(out.stance_legs) == 1 else feet.mean(axis=0)
             d = com - foot
             length = math.sqrt(d @ d)
             max_leg = max(max_leg, length)

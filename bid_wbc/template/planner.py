@@ -23,9 +23,6 @@ from .stance import StancePlan, plan_stance
 from .steering import LEFT, RIGHT, Joystick
 from .swing import swing_state
 
-BOTH_LEGS = 2
-"""``stance_leg`` of a two-foot stance (``gait = "two_feet"``)."""
-
 
 class TemplateOutput(NamedTuple):
     """What the template commands for the tick [t, t + dt].
@@ -35,7 +32,7 @@ class TemplateOutput(NamedTuple):
     first, and ``target_legs`` (2,) their legs; ``foot_refs`` (2, 3) [m]: reference position of
     the left and right foot (stance foot held, swing foot on its spline), ``foot_vel`` [m/s] and
     ``foot_acc`` [m/s^2] its analytic derivatives; ``stance_legs``: the feet in stance (both
-    with ``gait = "two_feet"``, then ``stance_leg`` is 2); ``com_td_target`` (3,) [m]: the CoM
+    with ``gait = "two_feet"``; ``stance_leg`` then alternates as the template's leg does); ``com_td_target`` (3,) [m]: the CoM
     position planned for the next touch-down (in flight: the one the last stance planned);
     ``stance``: the plan of the current stance (or None in flight); ``preview``: the two
     upcoming stance plans.
@@ -209,11 +206,8 @@ class BidPlanner:
         else:  # the first flight: no stance has planned a touch-down yet
             td_target = first.coeffs[:, 0].copy()
 
-        stance_leg = machine.stance_leg
-        if two_feet and stance_leg >= 0:
-            stance_leg = BOTH_LEGS
         out = TemplateOutput(
-            phase=machine.phase, stance_leg=stance_leg, t_stance=machine.t_stance,
+            phase=machine.phase, stance_leg=machine.stance_leg, t_stance=machine.t_stance,
             t_flight=machine.t_flight, f_com_des=f_com, f_leg_des=f_com - self.gravity_force,
             foot_targets=np.array((first.foot, second.foot)), target_legs=(first.leg, second.leg),
             foot_refs=foot_refs, stance=stance, preview=(first, second), foot_vel=foot_vel,
