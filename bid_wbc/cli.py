@@ -94,8 +94,11 @@ def build_parser() -> argparse.ArgumentParser:
     view = sub.add_parser("view", help="replay a saved log in Meshcat")
     view.add_argument("log", help="path to log.npz")
     view.add_argument("--html", help="write a self-contained HTML animation instead of serving")
-    view.add_argument("--mass", type=_number("--mass", positive=True), default=50.0,
-                      help="robot mass for force-arrow scaling [kg]")
+    view.add_argument("--mass", type=_number("--mass", positive=True),
+                      help="robot mass for force-arrow scaling [kg] (default: the multibody "
+                           "robot's mass, 50 for the point mass)")
+    view.add_argument("--robot", help="robot name or robot.toml path drawn from the log's q "
+                                      "(default: the log's robot entry)")
 
     bench = sub.add_parser("bench", help="measure planner, QP and loop speed")
     bench.add_argument("--json", action="store_true", help="print the results as JSON")
@@ -173,16 +176,20 @@ def cmd_run(args) -> int:
 
 def cmd_view(args) -> int:
     from .viz import load_log, replay, start_server, write_html
+    from .viz.logio import check_log
 
-    log = load_log(Path(args.log))  # checks the keys and shapes
+    field = "--robot" if args.robot is not None else None
+    log = load_log(Path(args.log), robot=args.robot, robot_field=field)  # keys, shapes, robot
+    _, robot = check_log(log, args.robot, field)   # the multibody robot (None: point mass)
+    mass = args.mass if args.mass is not None else (robot.mass if robot is not None else 50.0)
 
     if args.html:
-        write_html(log, args.html, mass=args.mass)
+        write_html(log, args.html, mass=mass, robot=robot)
         print(f"wrote {args.html}")
         return 0
     vis, url = start_server()
     print(f"Meshcat viewer: {url} (waiting for a browser; Ctrl-C ends)", flush=True)
-    replay(log, vis, mass=args.mass, wait=True)
+    replay(log, vis, mass=mass, wait=True, robot=robot)
     print("replay done; the viewer stays up until Ctrl-C", flush=True)
     try:
         while True:

@@ -1,6 +1,10 @@
-"""Simulators closing the loop: the paper's point mass (exact integration) and schedules of
-external forces."""
+"""Simulators closing the loop: the paper's point mass (exact integration), a MuJoCo plant for
+multibody robots, and schedules of external forces."""
+from .mujoco_model import StateMap, build_mujoco_model
+from .mujoco_plant import MujocoPlant
 from .perturbations import ForceSchedule, ForceWindow
+from .plant import Measurement, Plant
 from .point_mass import PointMassBiped
 
-__all__ = ["ForceSchedule", "ForceWindow", "PointMassBiped"]
+__all__ = ["ForceSchedule", "ForceWindow", "Measurement", "MujocoPlant", "Plant",
+           "PointMassBiped", "StateMap", "build_mujoco_model"]

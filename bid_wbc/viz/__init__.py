@@ -3,15 +3,21 @@
 Public API (the CLI calls these):
 
 * :func:`start_server` -> ``(vis, url)``: loopback-only Meshcat server; :func:`stop_server`.
-* :class:`LiveView` ``(vis, mass, dt, realtime=True)`` with ``on_tick(row)``.
-* :func:`replay` ``(log, vis, mass, realtime=True)`` for ``bid-wbc view LOG.npz``.
-* :func:`write_html` ``(log, path, mass, fps=30) -> Path``: self-contained HTML animation.
-* :func:`load_log` ``(path) -> dict``; :func:`log_row` ``(log, k) -> dict``.
+* :class:`LiveView` ``(vis, mass, dt, realtime=True, robot=None)`` with ``on_tick(row)``.
+* :func:`replay` ``(log, vis, mass, realtime=True, robot=None)`` for ``bid-wbc view LOG.npz``.
+* :func:`write_html` ``(log, path, mass, fps=30, robot=None) -> Path``: self-contained HTML
+  animation.
+* :func:`load_log` ``(path, robot=None) -> dict``; :func:`log_row` ``(log, k) -> dict``;
+  :func:`check_log` ``(log, robot=None) -> (N, RobotModel | None)``.
 * :class:`Scene` (``setup``, ``update(row, frame=None)``), :class:`UrdfRobot` (URDF robots).
+
+Multibody runs (log/rows with ``q``): the robot named by ``robot`` (default: the log's ``robot``
+entry) is drawn from its URDF at each ``q`` (:mod:`bid_wbc.viz.robot_layer`); point-mass logs
+are drawn as before.
 """
 from .camera import set_camera_position
 from .live import LiveView
-from .logio import LogFormatError, frame_indices, load_log, log_row, validate_log
+from .logio import LogFormatError, check_log, frame_indices, load_log, log_row, validate_log
 from .recording import record, write_html
 from .replay import replay
 from .scene import NodeState, Scene
@@ -30,7 +36,7 @@ def __getattr__(name):
 
 __all__ = [
     "DEFAULT_CAMERA", "DEFAULT_LOOK_HEIGHT", "LiveView", "LogFormatError", "NodeState",
-    "RecordingWindow", "Scene", "Style", "UrdfRobot", "ViewerServerError", "frame_indices",
+    "RecordingWindow", "Scene", "Style", "UrdfRobot", "ViewerServerError", "check_log", "frame_indices",
     "load_log", "log_row", "record", "replay", "set_camera_position", "start_server",
     "stop_server", "validate_log", "write_html",
 ]

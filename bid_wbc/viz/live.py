@@ -3,6 +3,9 @@
 >>> vis, url = start_server()                                  # doctest: +SKIP
 >>> view = LiveView(vis, mass=50.0, dt=0.001)                  # doctest: +SKIP
 >>> for row in loop: view.on_tick(row)                         # doctest: +SKIP
+
+Multibody runs: ``LiveView(vis, mass, dt, robot="biped3d")`` (or a row carrying ``robot``); the
+URDF robot is drawn when the first row has ``q``, otherwise the point mass as before.
 """
 from __future__ import annotations
 
@@ -11,6 +14,7 @@ import time
 import numpy as np
 
 from ..errors import ConfigError
+from .logio import LogFormatError, robot_spec
 from .scene import Scene
 
 _PATH_SAMPLE_PERIOD = 0.05   # [s] between stored points of the nominal path
@@ -32,17 +36,22 @@ class LiveView:
         Maximum redraw rate [1/s] (simulated time when ``realtime``, wall-clock time otherwise).
     wait:
         At the first tick, draw it and block until a browser has connected (``vis.wait()``).
+    robot:
+        The multibody robot (RobotModel, name or ``robot.toml`` path) drawn from the rows' ``q``;
+        default: the first row's ``robot`` entry.  Ignored when the rows have no ``q``.
     scene_kwargs:
         Passed to :class:`~bid_wbc.viz.scene.Scene` (gravity, style, camera, follow, ...).
     """
 
     def __init__(self, vis, mass: float, dt: float, realtime: bool = True, *, fps: float = 30.0,
-                 wait: bool = False, clock=time.perf_counter, sleep=time.sleep, **scene_kwargs):
+                 wait: bool = False, clock=time.perf_counter, sleep=time.sleep, robot=None,
+                 **scene_kwargs):
         if not (dt > 0):
             raise ConfigError("dt", dt, "a positive control period [s]")
         if not (fps > 0):
             raise ConfigError("fps", fps, "a positive redraw rate [1/s]")
         self.scene = Scene(vis, mass, **scene_kwargs)
+        self._mass, self._robot, self._scene_kwargs = mass, robot, scene_kwargs
         self.dt = float(dt)
         self.realtime = bool(realtime)
         self.wait = bool(wait)
@@ -61,6 +70,8 @@ class LiveView:
         t = float(row["t"]) if "t" in row else self.ticks * self.dt
         self.ticks += 1
         if self._t0 is None:
+            if "q" in row and not self.scene.multibody:
+                self._use_robot(row)
             com = np.asarray(row["com_pos"], dtype=float)
             h = self.scene.style.live_ground_half_extent
             self.scene.setup(bounds=(com[0] - h, com[0] + h, com[1] - h, com[1] + h))
@@ -85,6 +96,13 @@ class LiveView:
                 return
             self._wall_drawn = now
         self._draw(row, t)
+
+    def _use_robot(self, row: dict) -> None:
+        robot = self._robot if self._robot is not None else robot_spec(row.get("robot"))
+        if robot is None:
+            raise LogFormatError("LiveView robot", None,
+                                 "rows with q need LiveView(..., robot=NAME) or a 'robot' key")
+        self.scene = Scene(self.scene.vis, self._mass, robot=robot, **self._scene_kwargs)
 
     def _draw(self, row: dict, t: float) -> None:
         if len(self._path) >= 2 and t - self._t_path_drawn >= _PATH_REDRAW_PERIOD - 1e-9:

@@ -15,7 +15,24 @@ key                shape        meaning
 ``joystick_pos``   (N, 2)       nominal CoM path xy [m]
 ``joystick_yaw``   (N,)         nominal heading [rad]
 ``com_plan``       (N, P, 3)    optional: planned CoM path sampled at P points [m]
+``com_td_target``  (N, 3)       optional: planned CoM position at the next touch-down [m]
 =================  ===========  ==================================================
+
+A multibody run (a URDF robot simulated in MuJoCo) adds:
+
+=================  ===========  ==================================================
+``q``              (N, nq)      Pinocchio configuration (free flyer: x, y, z, qx, qy, qz, qw,
+                                joints) [m, -, rad]
+``v``              (N, nv)      optional: Pinocchio velocity [m/s, rad/s]
+``tau``            (N, na)      optional: joint torques [N m]
+``foot_contact``   (N, 2)       optional: 1 when the foot touches the ground
+``foot_force``     (N, 2, 3)    optional: measured ground force on each foot [N]
+``robot``          0-d str      the robot's name or ``robot.toml`` path (``load_robot``)
+=================  ===========  ==================================================
+
+``foot_pos`` is then the sole centre of each foot.  A log with ``q`` must name a robot that
+loads (or the caller overrides it, ``bid-wbc view --robot``), and ``q`` must have that robot's
+nq columns, all finite.
 
 Other per-tick keys (``com_vel``, ``phase``, ``f_leg_des``, ``f_ext``, ``cmd_vel``, ...) pass
 through untouched.
@@ -37,7 +54,10 @@ REQUIRED_KEYS: dict[str, tuple] = {
     for key in ("t", "com_pos", "foot_pos", "stance_leg", "f_leg", "foot_targets",
                 "joystick_pos", "joystick_yaw")
 }
-OPTIONAL_KEYS: dict[str, tuple] = {"com_plan": (None, 3)}
+#: per-tick keys of multibody runs (the ``None`` widths are checked against the robot).
+MULTIBODY_KEYS: dict[str, tuple] = {"q": (None,), "v": (None,), "tau": (None,),
+                                    "foot_contact": (2,), "foot_force": (2, 3)}
+OPTIONAL_KEYS: dict[str, tuple] = {"com_plan": (None, 3), "com_td_target": (3,), **MULTIBODY_KEYS}
 
 
 class LogFormatError(BidError, ValueError):
@@ -54,8 +74,23 @@ def _shape_matches(shape: tuple, expected: tuple) -> bool:
     return len(shape) == len(expected) and all(e is None or s == e for s, e in zip(shape, expected))
 
 
-def validate_log(log: dict) -> int:
-    """Check the keys and shapes the viewer needs; return the number of ticks N."""
+def validate_log(log: dict, robot=None, robot_field: str | None = None) -> int:
+    """Check the keys and shapes the viewer needs; return the number of ticks N.
+
+    ``robot`` (a name, ``robot.toml`` path or RobotModel) overrides the log's ``robot`` entry of
+    a multibody log; see :func:`check_log`.
+    """
+    return check_log(log, robot, robot_field)[0]
+
+
+def check_log(log: dict, robot=None, robot_field: str | None = None):
+    """Check the log; return ``(N, robot)`` with the loaded RobotModel of a multibody log (one
+    with ``q``), None for a point-mass log (where ``robot`` is ignored).
+
+    robot_field:
+        How errors name the robot's source (default ``"robot"`` for an override, else
+        ``"log['robot']"``); the CLI passes ``"--robot"``.
+    """
     missing = [key for key in REQUIRED_KEYS if key not in log]
     if missing:
         raise LogFormatError("log keys", sorted(log), f"missing {missing}; required {list(REQUIRED_KEYS)}")
@@ -69,10 +104,53 @@ def validate_log(log: dict) -> int:
         if shape[:1] != (n_ticks,) or not _shape_matches(shape[1:], trailing):
             want = ", ".join(["N"] + ["P" if e is None else str(e) for e in trailing])
             raise LogFormatError(f"log[{key!r}].shape", shape, f"shape ({want}) with N = {n_ticks}")
-    return n_ticks
+    if "q" not in log:
+        return n_ticks, None
+    model = log_robot(log, robot, robot_field)
+    widths = {"q": model.nq, "v": model.nv, "tau": model.n_actuated}
+    for key, width in widths.items():
+        if key in log and np.shape(log[key])[1] != width:
+            raise LogFormatError(f"log[{key!r}].shape", tuple(np.shape(log[key])),
+                                 f"shape (N, {width}) for robot {model.name!r}")
+    if not np.all(np.isfinite(np.asarray(log["q"], dtype=float))):
+        raise LogFormatError("log['q']", "non-finite values", "a finite configuration at every tick")
+    return n_ticks, model
 
 
-def load_log(path) -> dict:
+def robot_spec(source) -> str | None:
+    """The robot name/path stored in a log (0-d string array) or a row; None when absent."""
+    if source is None:
+        return None
+    value = np.asarray(source)
+    if value.shape != () or value.dtype.kind not in "US":
+        raise LogFormatError("log['robot']", value, "a 0-d string array (the robot's name or path)")
+    text = str(value[()])
+    return text or None
+
+
+def log_robot(log: dict, robot=None, robot_field: str | None = None):
+    """The RobotModel of a multibody log: ``robot`` (name, path or RobotModel) if given, else
+    the log's ``robot`` entry.  Errors name ``robot_field`` and are one line."""
+    from ..robot import RobotModel, load_robot
+
+    if isinstance(robot, RobotModel):
+        return robot
+    if robot is None:
+        field = robot_field or "log['robot']"
+        robot = robot_spec(log.get("robot"))
+        if robot is None:
+            raise LogFormatError(field, None, "a multibody log (with q) must name its robot "
+                                 "(`bid-wbc view --robot NAME`)")
+    else:
+        field = robot_field or "robot"
+    try:
+        return load_robot(robot)
+    except (BidError, OSError) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise LogFormatError(field, str(robot), f"cannot load that robot ({reason})") from None
+
+
+def load_log(path, robot=None, robot_field: str | None = None) -> dict:
     """Read ``log.npz`` into a dict of numpy arrays and check it (see :func:`validate_log`)."""
     path = Path(path)
     if not path.is_file():
@@ -81,7 +159,7 @@ def load_log(path) -> dict:
         log = read_log(path)
     except (OSError, ValueError) as exc:
         raise LogFormatError("log path", str(path), f"a .npz file written by `bid-wbc run` ({exc})") from None
-    validate_log(log)
+    validate_log(log, robot, robot_field)
     return log
 
 

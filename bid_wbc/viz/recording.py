@@ -19,7 +19,7 @@ import numpy as np
 import umsgpack
 from meshcat.animation import Animation
 
-from .logio import decimate, frame_indices, log_row, validate_log
+from .logio import check_log, decimate, frame_indices, log_row
 from .scene import Scene, log_bounds
 from .style import DEFAULT_CAMERA, DEFAULT_LOOK_HEIGHT, Style
 from .window import RecordingWindow
@@ -103,16 +103,20 @@ def compress_animation(animation: Animation) -> None:
 
 def record(log: dict, mass: float, fps: float = 30.0, *, gravity: float = 9.81,
            style: Style | None = None, camera=DEFAULT_CAMERA, look_height: float = DEFAULT_LOOK_HEIGHT,
-           follow: bool = True, compress: bool = True) -> tuple[meshcat.Visualizer, Scene, Animation]:
+           follow: bool = True, compress: bool = True, robot=None,
+           ) -> tuple[meshcat.Visualizer, Scene, Animation]:
     """Build the scene and its animation (one frame per 1/fps of log time) on a RecordingWindow.
+
+    A multibody log (with ``q``) draws its URDF robot (the log's ``robot`` entry, or ``robot``:
+    a name, path or RobotModel); its visual geometry (primitives and meshes) is embedded.
 
     Returns (vis, scene, animation); ``vis.window`` is the :class:`RecordingWindow` and
     ``vis.static_html()`` the page.  Frame i shows tick ``frame_indices(log['t'], fps)[i]``.
     """
-    validate_log(log)
+    _, model = check_log(log, robot)
     vis = meshcat.Visualizer(window=RecordingWindow(keep_commands=False))
     scene = Scene(vis, mass, gravity=gravity, style=style, follow=follow, camera=camera,
-                  look_height=look_height)
+                  look_height=look_height, robot=model)
     scene.setup(bounds=log_bounds(log, scene.style.ground_margin),
                 nominal_path=decimate(np.asarray(log["joystick_pos"]), np.asarray(log["t"]), 0.05))
     indices = frame_indices(log["t"], fps)
@@ -129,7 +133,7 @@ def record(log: dict, mass: float, fps: float = 30.0, *, gravity: float = 9.81,
 def write_html(log: dict, path, mass: float, fps: float = 30.0, **kwargs) -> Path:
     """Write the run as a self-contained static HTML animation; return its path.
 
-    ``kwargs`` go to :func:`record` (gravity, style, camera, look_height, follow).
+    ``kwargs`` go to :func:`record` (gravity, style, camera, look_height, follow, robot).
     """
     vis, _, _ = record(log, mass, fps, **kwargs)
     path = Path(path)

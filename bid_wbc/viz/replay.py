@@ -6,13 +6,13 @@ import time
 import numpy as np
 
 from ..errors import ConfigError
-from .logio import decimate, frame_indices, log_row, validate_log
+from .logio import check_log, decimate, frame_indices, log_row
 from .scene import Scene, log_bounds
 
 
 def replay(log: dict, vis, mass: float, realtime: bool = True, *, fps: float = 30.0,
            speed: float = 1.0, wait: bool = False, clock=time.perf_counter, sleep=time.sleep,
-           **scene_kwargs) -> int:
+           robot=None, **scene_kwargs) -> int:
     """Draw ``log`` frame by frame (``fps`` frames per second of log time); return the frame count.
 
     realtime:
@@ -20,13 +20,15 @@ def replay(log: dict, vis, mass: float, realtime: bool = True, *, fps: float = 3
     wait:
         Block until a browser has connected to the server (``vis.wait()``) before the first
         frame, so the replay is not over before anyone watches it.
+    robot:
+        Overrides the log's ``robot`` entry of a multibody log (name, path or RobotModel).
     scene_kwargs:
         Passed to :class:`~bid_wbc.viz.scene.Scene` (gravity, style, camera, follow, ...).
     """
-    validate_log(log)
+    _, model = check_log(log, robot)
     if not (speed > 0):
         raise ConfigError("speed", speed, "a positive playback speed factor")
-    scene = Scene(vis, mass, **scene_kwargs)
+    scene = Scene(vis, mass, robot=model, **scene_kwargs)
     t = np.asarray(log["t"], dtype=float)
     scene.setup(bounds=log_bounds(log, scene.style.ground_margin),
                 nominal_path=decimate(np.asarray(log["joystick_pos"]), t, 0.05))

@@ -24,7 +24,18 @@ their local y axis):
 ``plan/sNN``                planned CoM path (``com_plan``) as a chain of thin cylinders
 ``joystick/heading``        cone at (joystick_pos, 0) whose y axis = (cos yaw, sin yaw, 0)
 ``joystick/path``           the nominal path (joystick_pos) as a flat ribbon on the ground
+``td_target``               small sphere at ``com_td_target`` (the template's planned CoM at
+                            the next touch-down); hidden when the row has none / not finite
 ==========================  =========================================================
+
+Multibody robots (``Scene(..., robot=...)``, rows with ``q``; see
+:mod:`bid_wbc.viz.robot_layer`): the URDF's visual geometry is drawn at
+``robot/visuals/<geometry>`` with transform = Pinocchio's oMg at ``q``; there are no ``feet`` and
+``legs`` nodes (the URDF's legs replace them) and the CoM sphere is smaller
+(``style.com_radius_multibody``).  ``force`` is then the measured ground force on the robot, the
+sum of ``foot_force`` over the feet (``f_leg`` when the row has no ``foot_force``), at the CoM;
+``foot_force/left|right`` are arrows like ``force`` at ``foot_pos[i]`` along ``foot_force[i]``
+(same length scale, hidden when zero).
 
 With ``follow=True`` the root is translated by -(com_x, com_y, look_height) so the view (whose
 orbit controls always look at the origin) follows the robot; every node's own transform stays
@@ -103,11 +114,15 @@ class Scene:
         Translate the scene so the view follows the CoM (see module docstring).
     camera:
         Camera position relative to the followed point, world axes [m]; None keeps meshcat's.
+    robot:
+        A multibody robot (RobotModel, or a name / ``robot.toml`` path for
+        ``bid_wbc.robot.load_robot``) drawn from its URDF at each row's ``q``; None (default)
+        draws the paper's point mass with its massless legs.
     """
 
     def __init__(self, vis, mass: float, *, gravity: float = 9.81, style: Style | None = None,
                  root: str = "bid", follow: bool = True, look_height: float = DEFAULT_LOOK_HEIGHT,
-                 camera=DEFAULT_CAMERA, force_scale: float | None = None):
+                 camera=DEFAULT_CAMERA, force_scale: float | None = None, robot=None):
         if not (np.isfinite(mass) and mass > 0):
             raise ConfigError("mass", mass, "a positive robot mass [kg]")
         if not (np.isfinite(gravity) and gravity > 0):
@@ -127,6 +142,15 @@ class Scene:
         self.is_set_up = False
         self._sent: dict[str, tuple] = {}
         self._plan_segments = max(int(self.style.plan_points) - 1, 1)
+        self.robot_layer = None
+        if robot is not None:
+            from .robot_layer import RobotLayer   # pinocchio only for URDF robots
+            self.robot_layer = RobotLayer(robot)
+
+    @property
+    def multibody(self) -> bool:
+        """True when a URDF robot replaces the point mass's legs."""
+        return self.robot_layer is not None
 
     # ------------------------------------------------------------------ paths
     def node(self, key: str, base=None):
@@ -159,18 +183,21 @@ class Scene:
             set_camera_position(vis, self.camera)
 
         self._setup_ground(bounds)
-        node("com").set_object(mg.Sphere(s.com_radius), _phong(s.com, shininess=60))
-        for leg in LEG_NAMES:
-            node(f"feet/{leg}").set_object(mg.Sphere(s.foot_radius), _phong(s.foot))
-            for part, color in (("swing", s.leg), ("stance", s.leg_stance)):
-                child = node(f"legs/{leg}/{part}")
-                child.set_object(mg.Cylinder(1.0, s.leg_radius), _phong(color))
-                child.set_transform(translation([0.0, 0.5, 0.0]))
-        node("force/shaft/body").set_object(mg.Cylinder(1.0, s.force_shaft_radius), _phong(s.force))
-        node("force/shaft/body").set_transform(translation([0.0, 0.5, 0.0]))
-        head = mg.Cylinder(s.force_head_length, radiusTop=0.0, radiusBottom=s.force_head_radius)
-        node("force/head/cone").set_object(head, _phong(s.force))
-        node("force/head/cone").set_transform(translation([0.0, s.force_head_length / 2, 0.0]))
+        com_radius = s.com_radius_multibody if self.multibody else s.com_radius
+        node("com").set_object(mg.Sphere(com_radius), _phong(s.com, shininess=60))
+        if self.multibody:
+            self.robot_layer.setup(self.root)
+            for leg in LEG_NAMES:
+                self._setup_arrow(f"foot_force/{leg}", s.foot_force)
+        else:
+            for leg in LEG_NAMES:
+                node(f"feet/{leg}").set_object(mg.Sphere(s.foot_radius), _phong(s.foot))
+                for part, color in (("swing", s.leg), ("stance", s.leg_stance)):
+                    child = node(f"legs/{leg}/{part}")
+                    child.set_object(mg.Cylinder(1.0, s.leg_radius), _phong(color))
+                    child.set_transform(translation([0.0, 0.5, 0.0]))
+        self._setup_arrow("force", s.force)
+        node("td_target").set_object(mg.Sphere(s.td_target_radius), _phong(s.td_target, opacity=0.9))
         disc_pose = homogeneous(rotation_y_to([0.0, 0.0, 1.0]), [0.0, 0.0, s.target_thickness / 2 + 0.003])
         for name, color in zip(TARGET_NAMES, (s.target_next, s.target_second)):
             disc = node(f"targets/{name}/disc")
@@ -186,6 +213,31 @@ class Scene:
             self.set_nominal_path(nominal_path)
         self._sent.clear()
         self.is_set_up = True
+
+    def _setup_arrow(self, key: str, color: int) -> None:
+        """Arrow ``key``: ``key/shaft/body`` unit y-cylinder, ``key/head/cone`` (see module doc)."""
+        s = self.style
+        self.node(f"{key}/shaft/body").set_object(mg.Cylinder(1.0, s.force_shaft_radius), _phong(color))
+        self.node(f"{key}/shaft/body").set_transform(translation([0.0, 0.5, 0.0]))
+        head = mg.Cylinder(s.force_head_length, radiusTop=0.0, radiusBottom=s.force_head_radius)
+        self.node(f"{key}/head/cone").set_object(head, _phong(color))
+        self.node(f"{key}/head/cone").set_transform(translation([0.0, s.force_head_length / 2, 0.0]))
+
+    def _arrow_states(self, key: str, origin, force) -> dict[str, NodeState]:
+        """States of arrow ``key`` from ``origin`` [m] along ``force`` [N], length
+        |force| * force_scale [m]; hidden when zero or not finite."""
+        s = self.style
+        force = np.asarray(force, dtype=float)
+        magnitude = float(np.linalg.norm(force)) if np.all(np.isfinite(force)) else 0.0
+        length = magnitude * self.force_scale
+        shown = length > 1e-6
+        head_scale = min(1.0, length / (2.0 * s.force_head_length)) if shown else 1.0
+        shaft = length - head_scale * s.force_head_length if shown else 1.0
+        origin = np.asarray(origin, dtype=float)
+        origin = origin if np.all(np.isfinite(origin)) else np.zeros(3)
+        return {key: NodeState(homogeneous(rotation_y_to(force) if shown else None, origin), visible=shown),
+                f"{key}/shaft": NodeState(scale=(1.0, max(shaft, _MIN_SCALE), 1.0)),
+                f"{key}/head": NodeState(translation([0.0, shaft, 0.0]), (head_scale,) * 3)}
 
     def _setup_ground(self, bounds) -> None:
         s = self.style
@@ -240,21 +292,30 @@ class Scene:
         if self.follow:
             states[""] = NodeState(translation([-com[0], -com[1], -self.look_height]))
         states["com"] = NodeState(translation(com))
-        for i, leg in enumerate(LEG_NAMES):
-            states[f"feet/{leg}"] = NodeState(translation(feet[i]))
-            pose, length = segment_pose(com, feet[i])
-            states[f"legs/{leg}"] = NodeState(pose, (1.0, max(length, _MIN_SCALE), 1.0))
-            states[f"legs/{leg}/swing"] = NodeState(visible=stance_leg != i)
-            states[f"legs/{leg}/stance"] = NodeState(visible=stance_leg == i)
+        if self.multibody:
+            if "q" not in row:
+                raise LogFormatError("row keys", sorted(row), "missing 'q' (the robot's configuration)")
+            states.update(self.robot_layer.states(row["q"]))
+            foot_force = row.get("foot_force")
+            foot_force = (np.zeros((2, 3)) if foot_force is None
+                          else np.asarray(foot_force, dtype=float).reshape(2, 3))
+            for i, leg in enumerate(LEG_NAMES):
+                states.update(self._arrow_states(f"foot_force/{leg}", feet[i], foot_force[i]))
+            if "foot_force" in row:
+                f_leg = foot_force.sum(axis=0)
+        else:
+            for i, leg in enumerate(LEG_NAMES):
+                states[f"feet/{leg}"] = NodeState(translation(feet[i]))
+                pose, length = segment_pose(com, feet[i])
+                states[f"legs/{leg}"] = NodeState(pose, (1.0, max(length, _MIN_SCALE), 1.0))
+                states[f"legs/{leg}/swing"] = NodeState(visible=stance_leg != i)
+                states[f"legs/{leg}/stance"] = NodeState(visible=stance_leg == i)
+        states.update(self._arrow_states("force", com, f_leg))
 
-        magnitude = float(np.linalg.norm(f_leg)) if np.all(np.isfinite(f_leg)) else 0.0
-        length = magnitude * self.force_scale
-        shown = length > 1e-6
-        head_scale = min(1.0, length / (2.0 * s.force_head_length)) if shown else 1.0
-        shaft = length - head_scale * s.force_head_length if shown else 1.0
-        states["force"] = NodeState(homogeneous(rotation_y_to(f_leg) if shown else None, com), visible=shown)
-        states["force/shaft"] = NodeState(scale=(1.0, max(shaft, _MIN_SCALE), 1.0))
-        states["force/head"] = NodeState(translation([0.0, shaft, 0.0]), (head_scale,) * 3)
+        td = row.get("com_td_target")
+        td = np.full(3, np.nan) if td is None else np.asarray(td, dtype=float)
+        td_ok = bool(np.all(np.isfinite(td)))
+        states["td_target"] = NodeState(translation(td if td_ok else np.zeros(3)), visible=td_ok)
 
         for i, name in enumerate(TARGET_NAMES):
             ok = bool(np.all(np.isfinite(targets[i])))

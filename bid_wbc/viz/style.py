@@ -25,8 +25,12 @@ class Style:
     plan: int = 0x00B4D8            # planned CoM path (cyan)
     joystick_path: int = 0xFFFFFF   # nominal path ribbon (white)
     joystick_heading: int = 0x222222
+    foot_force: int = 0xF77F00      # per-foot ground force arrows of multibody robots (orange)
+    td_target: int = 0x1D4ED8       # planned CoM at the next touch-down (blue)
 
     com_radius: float = 0.10
+    com_radius_multibody: float = 0.04   # the CoM marker inside a URDF robot
+    td_target_radius: float = 0.035
     foot_radius: float = 0.035
     leg_radius: float = 0.015
     force_shaft_radius: float = 0.02

@@ -43,7 +43,7 @@ class _AnimatableMeshcatVisualizer(MeshcatVisualizer):
 
 
 class UrdfRobot:
-    """A URDF robot drawn in ``vis`` under ``name`` (``/meshcat/<name>/visuals/<geometry>``).
+    """A URDF robot drawn in ``vis`` under ``name`` (``<vis path>/<name>/visuals/<geometry>``).
 
     vis:
         ``meshcat.Visualizer`` (live or on a RecordingWindow).
@@ -51,9 +51,16 @@ class UrdfRobot:
         The URDF file; meshes are resolved through ``package_dirs``.
     root_joint:
         e.g. ``pin.JointModelFreeFlyer()`` for a floating base; None for a fixed base.
+    collisions:
+        Also send the collision geometry (hidden); off by default (it would double the size of
+        an HTML recording).
+
+    The nodes live under ``vis``: with ``vis = scene.root`` (``/meshcat/bid``) the robot moves
+    with the scene root (the followed view of :class:`~bid_wbc.viz.scene.Scene`).
     """
 
-    def __init__(self, vis, urdf_path, *, package_dirs=None, root_joint=None, name: str = "robot"):
+    def __init__(self, vis, urdf_path, *, package_dirs=None, root_joint=None, name: str = "robot",
+                 collisions: bool = False):
         urdf_path = Path(urdf_path)
         if not urdf_path.is_file():
             raise ConfigError("urdf_path", str(urdf_path), "an existing URDF file")
@@ -64,7 +71,7 @@ class UrdfRobot:
             model, collision, visual = pin.buildModelsFromUrdf(str(urdf_path), dirs, root_joint)
         self.vis = vis
         self.name = name
-        self.viz = _AnimatableMeshcatVisualizer(model, collision, visual)
+        self.viz = _AnimatableMeshcatVisualizer(model, collision if collisions else None, visual)
         self.viz.initViewer(viewer=vis)
         self.viz.loadViewerModel(rootNodeName=name)
 
@@ -85,11 +92,34 @@ class UrdfRobot:
         return [self.vis[self.viz.getViewerNodeName(g, pin.GeometryType.VISUAL)].path.lower()
                 for g in self.viz.visual_model.geometryObjects]
 
-    def display(self, q, frame: AnimationFrameVisualizer | None = None) -> None:
-        """Place the robot at configuration ``q``: live, or into ``frame = anim.at_frame(vis, i)``."""
+    def node_names(self) -> list[str]:
+        """Paths of the visual geometry nodes relative to ``vis`` (``'<name>/visuals/<geometry>'``)."""
+        return [self.viz.getViewerNodeName(g, pin.GeometryType.VISUAL)
+                for g in self.viz.visual_model.geometryObjects]
+
+    def placements(self, q) -> list[tuple[str, np.ndarray, tuple[float, float, float] | None]]:
+        """(node name relative to ``vis``, 4x4 world placement oMg [m], mesh scale or None if
+        unit) of every visual geometry at configuration ``q``; sends nothing."""
+        q = self._check_q(q)
+        pin.forwardKinematics(self.model, self.data, q)
+        geom_model, geom_data = self.viz.visual_model, self.viz.visual_data
+        pin.updateGeometryPlacements(self.model, self.data, geom_model, geom_data)
+        out = []
+        for index, (geometry, node) in enumerate(zip(geom_model.geometryObjects, self.node_names())):
+            scale = np.asarray(geometry.meshScale, dtype=float)
+            out.append((node, geom_data.oMg[index].homogeneous.copy(),
+                        None if np.allclose(scale, 1.0) else tuple(float(s) for s in scale)))
+        return out
+
+    def _check_q(self, q) -> np.ndarray:
         q = np.asarray(q, dtype=float)
         if q.shape != (self.model.nq,):
             raise ConfigError("q.shape", q.shape, f"({self.model.nq},) for this model")
+        return q
+
+    def display(self, q, frame: AnimationFrameVisualizer | None = None) -> None:
+        """Place the robot at configuration ``q``: live, or into ``frame = anim.at_frame(vis, i)``."""
+        q = self._check_q(q)
         if frame is None:
             self.viz.display(q)
             return

@@ -13,9 +13,10 @@ The QP is the one of :mod:`bid_wbc.wbc.qp` over ``[v_dot, corner forces, torques
 * every stance foot is a :class:`~bid_wbc.wbc.contacts.FootContact` (its contact points, each
   unilateral and in the friction pyramid; the foot does not accelerate);
 * tasks: the centroidal linear momentum rate = F_CoM,des (28) in stance; the centroidal angular
-  momentum rate = I_G (kp e - kd (w - w_ref)) in stance, e the torso's orientation error
-  (the feet's centre of pressure gives the moment, so the attitude is held without changing the
-  CoM force); the torso orientation (heading = the joystick's yaw, its yaw rate fed forward);
+  momentum rate = kp I_G e - kd (L - I_G w_ref) in stance, e the torso's orientation error and
+  L the whole-body angular momentum (the feet's centre of pressure gives the moment, so the
+  attitude is held without changing the CoM force, and little angular momentum is left at
+  take-off to turn the torso in flight); the torso orientation (heading = the joystick's yaw, its yaw rate fed forward);
   swing feet: position PD on the template's spline (analytic velocity and acceleration) and,
   for flat feet, orientation (flat, yaw = heading); posture; regularisation.  Each weight may
   differ between stance and flight (:meth:`WbcSettings.weight`).
@@ -229,9 +230,11 @@ class MultibodyController:
                 # locked centroidal inertia I_G: A_g maps the base's local angular velocity
                 # to the angular momentum, so I_G = A_g[3:, 3:6] R^T
                 inertia = state.centroidal_map[3:, 3:6] @ rotation.T
-                omega = state.frame_twist(self.torso_frame)[3:]
-                angular.target[:] = inertia @ (s.angular_momentum_kp * torso.error(state)
-                                               - s.angular_momentum_kd * (omega - yaw_rate))
+                momentum = state.centroidal_map[3:] @ state.v  # L [N m s]
+                # PD on the whole-body angular momentum: what is left of it at take-off
+                # turns the torso in flight
+                angular.target[:] = (s.angular_momentum_kp * (inertia @ torso.error(state))
+                                     - s.angular_momentum_kd * (momentum - inertia @ yaw_rate))
             else:
                 angular.target[:] = 0.0
             tasks.append(angular)

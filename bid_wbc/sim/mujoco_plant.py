@@ -1,0 +1,121 @@
+"""A multibody robot simulated by MuJoCo, behind the :class:`~bid_wbc.sim.plant.Plant` interface.
+
+The model is :func:`~bid_wbc.sim.mujoco_model.build_mujoco_model` of the same URDF and
+``robot.toml`` the controller loads into Pinocchio.  Each control period ``dt`` the plant holds
+the joint torques (clipped to the torque limits) and the external force on the base constant for
+``round(dt / timestep)`` MuJoCo steps.
+
+Sensors (:meth:`MujocoPlant.measure`): ``q``, ``v`` in Pinocchio's convention; per foot, whether
+any of its geoms touched the floor in the last MuJoCo step, and the total ground force on it
+(world frame [N], the force ON the foot), averaged over the steps of the last period (so
+``foot_force * dt`` is the period's ground impulse).
+"""
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from ..errors import ConfigError
+from ..robot import RobotModel
+from .mujoco_model import StateMap, build_mujoco_model
+from .plant import Measurement
+
+
+class MujocoPlant:
+    """MuJoCo simulation of ``robot`` stepped once per control period ``dt`` [s].
+
+    Args:
+        robot: the loaded robot (``root_joint`` "free_flyer" or "fixed").
+        dt: control period [s], a whole multiple of ``robot.mujoco.timestep``.
+        q0: (nq,) initial Pinocchio configuration.
+        v0: (nv,) initial Pinocchio velocity (default zero).
+
+    Attributes:
+        dt: control period [s].
+        model, data: the ``mujoco.MjModel`` / ``mujoco.MjData``.
+        substeps: MuJoCo steps per control period.
+        state_map: the :class:`~bid_wbc.sim.mujoco_model.StateMap` (q, v) <-> (qpos, qvel).
+    """
+
+    def __init__(self, robot: RobotModel, dt: float, q0: np.ndarray, v0: np.ndarray | None = None):
+        self.robot = robot
+        self.dt = float(dt)
+        self.model, self.substeps = build_mujoco_model(robot, dt)
+        self.data = mujoco.MjData(self.model)
+        self.state_map = StateMap(robot, self.model)
+        model = self.model
+        self._root_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, robot.root_link)
+        # geom -> foot index (0 left, 1 right) or -1
+        self._geom_foot = np.full(model.ngeom, -1, dtype=np.intp)
+        self._foot_bodies = np.zeros(2, dtype=np.intp)
+        for leg, link in enumerate(robot.foot_links):
+            body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, link)
+            self._foot_bodies[leg] = body
+            self._geom_foot[(model.geom_bodyid == body) & (model.geom_contype != 0)] = leg
+        low, high = model.actuator_ctrlrange[:, 0].copy(), model.actuator_ctrlrange[:, 1].copy()
+        unlimited = model.actuator_ctrllimited == 0
+        low[unlimited], high[unlimited] = -np.inf, np.inf
+        self._ctrl_low, self._ctrl_high = low, high
+        # cached views into MjData (valid for the lifetime of self.data)
+        self._qpos, self._qvel, self._ctrl = self.data.qpos, self.data.qvel, self.data.ctrl
+        self._xfrc = self.data.xfrc_applied[self._root_body]
+        self._contact = np.zeros(2, dtype=bool)
+        self._force = np.zeros((2, 3))
+        self._force_sum = np.zeros((2, 3))
+        self.reset(q0, v0)
+
+    # ------------------------------------------------------------------ Plant protocol
+    @property
+    def time(self) -> float:
+        """Simulated time [s]."""
+        return self.data.time
+
+    def reset(self, q: np.ndarray, v: np.ndarray | None = None) -> None:
+        """Put the robot at ``(q, v)`` (Pinocchio convention), zero torques and forces, time 0."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.robot.nq,):
+            raise ConfigError("q0", q.shape, f"must have nq = {self.robot.nq} entries")
+        v = np.zeros(self.robot.nv) if v is None else np.asarray(v, dtype=float)
+        if v.shape != (self.robot.nv,):
+            raise ConfigError("v0", v.shape, f"must have nv = {self.robot.nv} entries")
+        mujoco.mj_resetData(self.model, self.data)
+        self.state_map.to_mujoco(q, v, self._qpos, self._qvel)
+        mujoco.mj_forward(self.model, self.data)
+        self._force_sum[:] = 0.0
+        self._contact[:] = False
+        self._accumulate_contacts()
+        self._force[:] = self._force_sum
+
+    def measure(self) -> Measurement:
+        """q, v (Pinocchio), foot contact flags and ground forces on the feet (world, [N])."""
+        q, v = self.state_map.to_pinocchio(self._qpos, self._qvel)
+        return Measurement(q, v, self._contact.copy(), self._force.copy())
+
+    def step(self, command: np.ndarray, f_ext: np.ndarray) -> None:
+        """Hold joint torques ``command`` [N m] (Pinocchio's actuated-joint order, clipped to the
+        limits) and the world force ``f_ext`` (3,) [N] on the base for one control period."""
+        np.clip(command, self._ctrl_low, self._ctrl_high, out=self._ctrl)
+        self._xfrc[0:3] = f_ext
+        self._force_sum[:] = 0.0
+        for _ in range(self.substeps):
+            mujoco.mj_step(self.model, self.data)
+            self._contact[:] = False
+            self._accumulate_contacts()
+        np.multiply(self._force_sum, 1.0 / self.substeps, out=self._force)
+
+    # ------------------------------------------------------------------ contacts
+    def _accumulate_contacts(self) -> None:
+        """Add the ground force on each foot of the contacts in ``data`` to ``_force_sum`` and
+        set the contact flags (contacts and forces of the last step's pre-integration state).
+
+        The force is MuJoCo's external force on the foot bodies (``cfrc_ext`` of
+        ``mj_rnePostConstraint``: the sum of the contact forces on the body, world frame); only
+        the feet touch the floor and nothing else, so that is the ground force on the foot.
+        """
+        data = self.data
+        if data.ncon == 0:
+            return
+        legs = self._geom_foot[data.contact.geom].max(axis=1)  # one geom is the floor (-1)
+        self._contact[legs[legs >= 0]] = True
+        mujoco.mj_rnePostConstraint(self.model, data)
+        self._force_sum += data.cfrc_ext[self._foot_bodies, 3:6]
