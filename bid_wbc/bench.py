@@ -1,11 +1,14 @@
-"""Benchmarks behind ``bid-wbc bench``: planner replan, QP solve and closed-loop speed.
+"""Benchmarks behind ``bid-wbc bench``: planner replan, QP solve and closed-loop speed, for the
+paper's point mass and for the multibody biped ``robots/biped3d`` in MuJoCo.
 
 All figures are medians over repeated measurements on one core (the loop is single-threaded).
 """
 from __future__ import annotations
 
+import copy
 import statistics
 import time
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -71,6 +74,100 @@ def bench_qp(samples: int = 2000) -> float:
     return statistics.median(qp_solve_times(samples))
 
 
+MULTIBODY_ROBOT = "biped3d"
+
+
+def _hop_scenario(duration: float):
+    from .scenario import JoystickSchedule, Scenario
+
+    return Scenario(duration=duration, joystick=JoystickSchedule.constant(0.0, 0.0, 0.0),
+                    name="hop_in_place")
+
+
+@contextmanager
+def _recorded_wbc_ticks(ticks: list):
+    """While active, every ``MultibodyController.solve`` appends ``(q, v, command)``: the state
+    of the ``observe`` before it and the command (copies)."""
+    from .wbc.multibody import MultibodyController as cls
+
+    observe, solve = cls.observe, cls.solve
+    last: list = [None]
+
+    def recording_observe(self, q, v):
+        last[0] = (np.array(q, dtype=float), np.array(v, dtype=float))
+        return observe(self, q, v)
+
+    def recording_solve(self, command):
+        ticks.append((*last[0], copy.deepcopy(command)))
+        return solve(self, command)
+
+    cls.observe, cls.solve = recording_observe, recording_solve
+    try:
+        yield
+    finally:
+        cls.observe, cls.solve = observe, solve
+
+
+def multibody_states(duration: float = 2.0) -> list[tuple]:
+    """``(q, v, FootCommand)`` of every tick of a two-foot and an alternating hop-in-place run
+    of biped3d (``duration`` [s] each), in the order they ran."""
+    ticks: list = []
+    for gait in ("two_feet", "alternating"):
+        with _recorded_wbc_ticks(ticks):
+            result = simulate(MULTIBODY_ROBOT, _hop_scenario(duration),
+                              RunOptions(robot=MULTIBODY_ROBOT, gait=gait))
+        if result.summary["status"] != "ok":
+            raise RuntimeError(f"benchmark run ({gait}) fell: {result.summary['reason']}")
+    return ticks
+
+
+def bench_multibody_tick(samples: int = 300, duration: float = 2.0) -> dict:
+    """Whole-body control tick of biped3d [us]: the Pinocchio update
+    ``MultibodyController.observe(q, v)`` + the QP ``solve(FootCommand)``, on the states and
+    commands of real runs (:func:`multibody_states`), replayed in order (warm starts as in the
+    loop) until each kind has ``samples`` ticks.
+
+    Returns medians for single support (one foot in stance), double support (two feet) and
+    flight, and ``p99``: the 99th percentile over all the timed stance ticks.
+    """
+    from .config import load_controller
+    from .pipeline import wbc_settings
+    from .robot import load_robot
+    from .wbc.multibody import MultibodyController
+
+    ticks = multibody_states(duration)
+    controller = load_controller(MULTIBODY_ROBOT)
+    wbc = MultibodyController(load_robot(MULTIBODY_ROBOT), wbc_settings(controller, False),
+                              controller.template.gravity)
+    observe, solve, clock = wbc.observe, wbc.solve, time.perf_counter
+    times: dict[int, list[float]] = {0: [], 1: [], 2: []}
+    for q, v, command in ticks[:50]:  # warm up (builders, caches)
+        observe(q, v)
+        solve(command)
+    while min(len(t) for t in times.values()) < samples:
+        for q, v, command in ticks:
+            start = clock()
+            observe(q, v)
+            solve(command)
+            times[len(command.stance_legs)].append((clock() - start) * 1e6)
+    stance = times[1] + times[2]
+    return {"single_us": statistics.median(times[1]), "double_us": statistics.median(times[2]),
+            "flight_us": statistics.median(times[0]),
+            "p99_us": float(np.percentile(stance, 99.0))}
+
+
+def bench_multibody_loop(repeats: int = 3, duration: float = 2.0) -> float:
+    """Median closed-loop speed [ticks/s] of biped3d hopping in place on both feet in MuJoCo
+    (template + Pinocchio + QP + MuJoCo + log), ``duration`` [s] runs."""
+    rates = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = simulate(MULTIBODY_ROBOT, _hop_scenario(duration),
+                          RunOptions(robot=MULTIBODY_ROBOT, gait="two_feet"))
+        rates.append(result.summary["ticks"] / (time.perf_counter() - start))
+    return statistics.median(rates)
+
+
 def run_benchmarks(quick: bool = False) -> dict:
     """All benchmark figures as a dict (``bid-wbc bench --json``)."""
     repeats = 1 if quick else 3
@@ -85,5 +182,14 @@ def run_benchmarks(quick: bool = False) -> dict:
         results["loop_qp_ticks_per_s"] = bench_loop("qp", repeats, duration)
     except ImportError as exc:  # the QP layer is optional at import time only in broken installs
         results["qp_error"] = str(exc)
+    try:
+        tick = bench_multibody_tick(50 if quick else 300, 0.6 if quick else 2.0)
+        results["mb_wbc_single_us"] = tick["single_us"]
+        results["mb_wbc_double_us"] = tick["double_us"]
+        results["mb_wbc_flight_us"] = tick["flight_us"]
+        results["mb_wbc_p99_us"] = tick["p99_us"]
+        results["mb_loop_ticks_per_s"] = bench_multibody_loop(repeats, 0.6 if quick else 2.0)
+    except ImportError as exc:  # MuJoCo missing from a broken install
+        results["multibody_error"] = str(exc)
     results["paper_matlab_ticks_per_s"] = 1000.0
     return results

@@ -81,7 +81,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-projection", action="store_true",
                      help="apply the template's leg force directly (no (29), no QP)")
     run.add_argument("--no-qp", action="store_true", help="use the projection (29) instead of the QP")
-    run.add_argument("--robot", default="point_mass_biped", help="robot for the QP [point_mass_biped]")
+    run.add_argument("--robot", default="point_mass_biped",
+                     help="robot name or robot.toml path [point_mass_biped]; a multibody robot "
+                          "(contact model rigid_foot, e.g. biped3d) runs in MuJoCo")
+    run.add_argument("--gait", choices=("alternating", "two_feet"),
+                     help="override the controller's template.gait: alternating single-leg "
+                          "stances, or two_feet (both feet in each stance; multibody robots)")
     run.add_argument("--strict-qp", action="store_true",
                      help="end the run when the QP fails instead of applying its fallback")
     run.add_argument("--max-leg-length", type=_number("--max-leg-length", positive=True),
@@ -132,6 +137,36 @@ def _scenario_from_args(args):
     return scenario.with_overrides(**changes) if changes else scenario
 
 
+def _robot_mass(name_or_path) -> float | None:
+    """Mass [kg] of a multibody robot (a log's or ``--robot``), None for the point mass."""
+    from .robot import load_robot
+
+    robot = load_robot(name_or_path)
+    return robot.mass if robot.contact_model == "rigid_foot" else None
+
+
+class _LazyLiveView:
+    """``--view``: starts Meshcat and the live view at the first tick, so that a run whose
+    setup fails (bad robot, mass mismatch, ...) starts no server and prints only its error."""
+
+    def __init__(self, mass: float, dt: float, robot: str):
+        self.mass, self.dt, self.robot = mass, dt, robot
+        self._view = None
+
+    def on_tick(self, row: dict) -> None:
+        if self._view is None:
+            from .viz import LiveView, start_server
+
+            # the robot's own mass scales the force arrows of a multibody run (1 m per weight)
+            mass = _robot_mass(self.robot) if "q" in row else None
+            vis, url = start_server()
+            print(f"Meshcat viewer: {url}", flush=True)
+            print("waiting for a browser to open the viewer...", flush=True)
+            self._view = LiveView(vis, mass=mass or self.mass, dt=self.dt, wait=True,
+                                  robot=self.robot if "q" in row else None)
+        self._view.on_tick(row)
+
+
 def cmd_run(args) -> int:
     from .config import load_controller
     from .run import RunOptions, simulate
@@ -140,35 +175,37 @@ def cmd_run(args) -> int:
     scenario = _scenario_from_args(args)
     tracker = "direct" if args.no_projection else ("projection" if args.no_qp else "qp")
     options = RunOptions(tracker=tracker, robot=args.robot, max_leg_length=args.max_leg_length,
-                         record_plan=bool(args.view or args.html), strict_qp=args.strict_qp)
+                         record_plan=bool(args.view or args.html), strict_qp=args.strict_qp,
+                         gait=args.gait)
     on_tick = None
     if args.view:
-        from .viz import LiveView, start_server
-
-        vis, url = start_server()
-        print(f"Meshcat viewer: {url}", flush=True)
-        print("waiting for a browser to open the viewer...", flush=True)
-        on_tick = LiveView(vis, mass=controller.template.mass, dt=scenario.dt, wait=True).on_tick
+        on_tick = _LazyLiveView(controller.template.mass, scenario.dt, args.robot).on_tick
     started = time.perf_counter()
     result = simulate(controller, scenario, options, on_tick=on_tick)
     wall = time.perf_counter() - started
     summary = result.summary
     summary["wall_time_s"] = wall
+    multibody = "q" in result.log
     if args.out:
         result.save(args.out)
     if args.html:
         from .viz import write_html
 
-        write_html(result.log, args.html, mass=controller.template.mass)
+        mass = (_robot_mass(args.robot) if multibody else None) or controller.template.mass
+        write_html(result.log, args.html, mass=mass)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
+        gait = args.gait or controller.template.gait
+        how = f"{tracker} on {args.robot} in MuJoCo, {gait} gait" if multibody else tracker
         print(f"{summary['status']}: {summary['scenario']} with {summary['controller']} "
-              f"({tracker}), {summary['duration']:.2f} s in {summary['ticks']} ticks, "
-              f"{summary['steps']} steps, mean speed {summary['mean_speed']:.2f} m/s, "
-              f"max leg force {summary['max_leg_force']:.0f} N"
+              f"({how}), {summary['duration']:.2f} s in {summary['ticks']} ticks, "
+              f"{summary['steps']} {'stances' if multibody else 'steps'}, "
+              f"mean speed {summary['mean_speed']:.2f} m/s, "
+              f"max {'ground' if multibody else 'leg'} force {summary['max_leg_force']:.0f} N"
               + (f" -- {summary['reason']}" if summary["reason"] else ""))
-        print(f"computed at {summary['ticks'] / wall:,.0f} ticks/s"
+        rate = summary["ticks"] / wall if wall > 0 else 0.0
+        print(f"computed at {rate:,.0f} ticks/s"
               + (f"; wrote {args.out}/log.npz and summary.json" if args.out else "")
               + (f"; wrote {args.html}" if args.html else ""))
     return 0 if summary["status"] == "ok" else 1

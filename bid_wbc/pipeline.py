@@ -134,6 +134,9 @@ class MultibodyPipeline:
         v0 = robot.velocity_from_com(com_vel)
         self.plant = MujocoPlant(robot, dt, q0, v0)
         self.initial_feet = self.wbc_feet_at(q0, v0)
+        self._limits = robot.torque_limits
+        self._touched = np.zeros(2, dtype=bool)
+        self._touch_time = np.zeros(2)
 
     def wbc_feet_at(self, q, v) -> np.ndarray:
         self.wbc.observe(q, v)
@@ -156,13 +159,25 @@ class MultibodyPipeline:
         from .tracking import active_bits
         from .wbc.multibody import FootCommand, SwingReference
 
+        # a stance foot is a contact of the QP from its own touch-down on (with two feet, the
+        # second may land a few ticks after the first); until then it keeps approaching its
+        # target on the floor
+        if out.t_stance == 0.0:
+            self._touched[:] = False
+        for leg in out.stance_legs:
+            if not self._touched[leg] and (meas.foot_contact[leg] or len(out.stance_legs) == 1):
+                self._touched[leg] = True
+                self._touch_time[leg] = out.t_stance
+        contacts = tuple(leg for leg in out.stance_legs if self._touched[leg])
         swing = {leg: SwingReference(out.foot_refs[leg], out.foot_vel[leg], out.foot_acc[leg])
-                 for leg in (0, 1) if leg not in out.stance_legs}
-        age = np.full(2, out.t_stance)
-        command = FootCommand(out.stance_legs, out.f_com_des, age, swing, joystick.yaw, yaw_rate)
+                 for leg in (0, 1) if leg not in contacts}
+        age = out.t_stance - self._touch_time
+        command = FootCommand(contacts, out.f_com_des, age, swing, joystick.yaw, yaw_rate)
         result = self.wbc.solve(command)
-        tick = TickResult(result.tau, result.f_contact, int(result.status), result.iterations,
-                          active_bits(result.active), result.tau)
+        # the QP meets the limits to its tolerance; the actuators never exceed them
+        tau = np.clip(result.tau, -self._limits, self._limits)
+        tick = TickResult(tau, result.f_contact, int(result.status), result.iterations,
+                          active_bits(result.active), tau)
         return tick, self.wbc.foot_positions()
 
     def applied_force(self, meas_after: Measurement, tick: TickResult) -> np.ndarray:

@@ -163,7 +163,7 @@ def test_biped3d_point_has_one_contact_point_per_foot():
         data = fk(robot, robot.posture)
         shank = placement(robot.model, data, f"{side}_shank")
         (centre, radius), = urdf_foot_spheres(robot.urdf_path, f"{side}_shank")
-        assert radius == 0.02
+        assert radius == 0.005
         contact = placement(robot.model, data, f"{side}F_contact_c0").translation
         # the bottom of the sphere along the shank axis (the foot frame's -z)
         np.testing.assert_allclose(contact, shank.act(centre - [0, 0, radius]), atol=1e-12)

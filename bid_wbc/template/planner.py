@@ -95,6 +95,13 @@ class BidPlanner:
         yaw = self.joystick.yaw
         return np.array((-half * np.sin(yaw), half * np.cos(yaw), 0.0))
 
+    def _lift_height(self, leg: int) -> float:
+        """Lift of the swing spline [m]: ``swing_height`` for a foot that lifted off the floor
+        (within 1 cm of it), none for a foot that starts in the air (a multibody robot dropped
+        from its apex)."""
+        on_floor = self.lift_pos[leg, 2] <= self.params.z_floor + 0.01
+        return self.params.swing_height if on_floor else 0.0
+
     def _target(self, t_now: float):
         joystick, sway = self.joystick, self.sway
 
@@ -185,7 +192,7 @@ class BidPlanner:
                 else:
                     foot_refs[leg], foot_vel[leg], foot_acc[leg] = swing_state(
                         self.lift_pos[leg], first.foot + self._foot_offset(leg),
-                        self.lift_time[leg], first.t_start, t, p.swing_height)
+                        self.lift_time[leg], first.t_start, t, self._lift_height(leg))
             stance_legs = (LEFT, RIGHT) if stance is not None else ()
         else:
             for plan in (first, second):
@@ -194,7 +201,7 @@ class BidPlanner:
                     continue
                 foot_refs[leg], foot_vel[leg], foot_acc[leg] = swing_state(
                     self.lift_pos[leg], plan.foot, self.lift_time[leg], plan.t_start, t,
-                    p.swing_height)
+                    self._lift_height(leg))
             if stance is not None:
                 foot_refs[stance.leg] = stance.foot
             stance_legs = (stance.leg,) if stance is not None else ()

@@ -37,8 +37,8 @@ import pinocchio as pin
 
 from ..errors import BidError
 from ..robot import LEGS, RobotModel
-from .contacts import FORCE_LIMIT, FRICTION, UNILATERAL, FootContact
-from .controller import TORQUE_LIMIT, QpStatus
+from .contacts import FootContact
+from .controller import QpStatus
 from .layout import VariableLayout
 from .qp import NoSolutionFound, QpBuilder, QpProblem
 from .settings import WbcSettings
@@ -62,9 +62,10 @@ class FootCommand:
     """What the template asks of the whole body for one tick.
 
     Attributes:
-        stance_legs: legs in stance (0 left, 1 right; both for two-foot hopping; empty in flight).
+        stance_legs: legs whose feet are contacts of the QP (0 left, 1 right; both for two-foot
+            hopping; empty in flight).
         f_com_des: (3,) desired net force on the CoM, F_CoM,des = F_leg,des + m g [N] (28).
-        contact_age: (2,) time since each foot's stance began [s] (drives the force ramp).
+        contact_age: (2,) time since each foot's contact began [s] (drives the force ramp).
         swing: {leg: SwingReference} for the feet in swing.
         heading: desired torso and foot yaw [rad]; ``yaw_rate`` [rad/s] fed forward.
     """
@@ -264,5 +265,3 @@ class MultibodyController:
         self.last_problem = builder.build(state, tasks, contacts)
         return self.last_problem, contacts
 
-
-ACTIVE_NAMES = (UNILATERAL, FRICTION, FORCE_LIMIT, TORQUE_LIMIT)

@@ -86,16 +86,16 @@
     </visual>
     <visual>
       <origin xyz="0 0 -0.58" rpy="0 0 0"/>
-      <geometry><sphere radius="0.02"/></geometry>
+      <geometry><sphere radius="0.005"/></geometry>
       <material name="dark"/>
     </visual>
     <collision>
       <origin xyz="0 0 -0.58" rpy="0 0 0"/>
-      <geometry><sphere radius="0.02"/></geometry>
+      <geometry><sphere radius="0.005"/></geometry>
     </collision>
   </link>
   <joint name="RF_contact_joint" type="fixed">
-    <origin xyz="0 0 -0.6" rpy="0 0 0"/>
+    <origin xyz="0 0 -0.585" rpy="0 0 0"/>
     <parent link="R_shank"/>
     <child link="RF_contact"/>
   </joint>
@@ -195,16 +195,16 @@
     </visual>
     <visual>
       <origin xyz="0 0 -0.58" rpy="0 0 0"/>
-      <geometry><sphere radius="0.02"/></geometry>
+      <geometry><sphere radius="0.005"/></geometry>
       <material name="dark"/>
     </visual>
     <collision>
       <origin xyz="0 0 -0.58" rpy="0 0 0"/>
-      <geometry><sphere radius="0.02"/></geometry>
+      <geometry><sphere radius="0.005"/></geometry>
     </collision>
   </link>
   <joint name="LF_contact_joint" type="fixed">
-    <origin xyz="0 0 -0.6" rpy="0 0 0"/>
+    <origin xyz="0 0 -0.585" rpy="0 0 0"/>
     <parent link="L_shank"/>
     <child link="LF_contact"/>
   </joint>
