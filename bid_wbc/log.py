@@ -43,6 +43,7 @@ def multibody_fields(nq: int, nv: int, n_actuated: int) -> dict[str, tuple]:
         "tau": ((n_actuated,), float, "joint torques applied [N m]"),
         "foot_contact": ((2,), np.int8, "simulator's contact flags of the left and right foot"),
         "foot_force": ((2, 3), float, "measured ground force on each foot [N]"),
+        "foot_force_qp": ((2, 3), float, "the QP's planned ground force on each foot [N]"),
     }
 
 

@@ -33,7 +33,8 @@ MAX_TILT = math.radians(60.0)  # a torso tilted further than this has fallen
 class TickResult(NamedTuple):
     """The tracker's answer for one tick: the plant ``command``, the contact force it plans on
     the robot ``f_contact`` (3,) [N], QP status / iterations / binding groups, joint torques
-    ``tau`` (n_actuated,) [N m] (empty for the point mass)."""
+    ``tau`` (n_actuated,) [N m] (empty for the point mass), the QP's force on each foot
+    ``foot_force`` (2, 3) [N] (multibody only)."""
 
     command: object
     f_contact: np.ndarray
@@ -41,6 +42,7 @@ class TickResult(NamedTuple):
     qp_iterations: int
     qp_active: int
     tau: np.ndarray
+    foot_force: np.ndarray | None = None
 
 
 def wbc_settings(controller: ControllerConfig, strict: bool):
@@ -177,7 +179,7 @@ class MultibodyPipeline:
         # the QP meets the limits to its tolerance; the actuators never exceed them
         tau = np.clip(result.tau, -self._limits, self._limits)
         tick = TickResult(tau, result.f_contact, int(result.status), result.iterations,
-                          active_bits(result.active), tau)
+                          active_bits(result.active), tau, result.foot_force)
         return tick, self.wbc.foot_positions()
 
     def applied_force(self, meas_after: Measurement, tick: TickResult) -> np.ndarray:
@@ -199,3 +201,4 @@ class MultibodyPipeline:
         arrays["tau"][k] = tick.tau
         arrays["foot_contact"][k] = meas.foot_contact
         arrays["foot_force"][k] = meas_after.foot_force
+        arrays["foot_force_qp"][k] = tick.foot_force

@@ -23,6 +23,7 @@ free-flyer URDF bipeds.  ``robot.toml`` holds::
     solimp = [0.9, 0.95, 0.001]
     integrator = "implicitfast"
     cone = "pyramidal"
+    impratio = 1.0
 
 Contact models: ``massless_leg_point_foot`` (the paper's massless legs), ``rigid_point_foot``
 (one contact point at the foot frame's origin) and ``rigid_foot`` (each foot is a rigid set of
@@ -73,6 +74,9 @@ class MujocoSettings:
         solimp: contact impedance (dmin, dmax, width [m][, midpoint, power]).
         integrator: one of MuJoCo's integrators ("Euler", "RK4", "implicit", "implicitfast").
         cone: friction cone, "pyramidal" or "elliptic".
+        impratio: ratio of MuJoCo's frictional to normal constraint impedance [-]; > 1 makes
+            friction harder (with the default 1 a loaded foot creeps sideways: soft contacts
+            let it slide in proportion to the tangential force).
     """
 
     timestep: float = 0.001
@@ -81,6 +85,7 @@ class MujocoSettings:
     solimp: tuple[float, ...] = (0.9, 0.95, 0.001)
     integrator: str = "implicitfast"
     cone: str = "pyramidal"
+    impratio: float = 1.0
 
 
 def _empty_points() -> tuple[np.ndarray, np.ndarray]:
@@ -676,8 +681,8 @@ def _numbers(table: dict, key: str, default: tuple[float, ...], sizes: tuple[int
 
 def _mujoco_settings(table: dict, source: str) -> MujocoSettings:
     defaults = MujocoSettings()
-    check_keys(table, {"timestep", "friction", "solref", "solimp", "integrator", "cone"}, "mujoco",
-               source)
+    check_keys(table, {"timestep", "friction", "solref", "solimp", "integrator", "cone",
+                       "impratio"}, "mujoco", source)
     timestep = number(table, "timestep", "mujoco", source, default=defaults.timestep, minimum=0.0,
                       strict_min=True)
     friction = number(table, "friction", "mujoco", source, default=defaults.friction, minimum=0.0,
@@ -697,8 +702,10 @@ def _mujoco_settings(table: dict, source: str) -> MujocoSettings:
     cone = table.get("cone", defaults.cone)
     if cone not in CONES:
         raise ConfigError("mujoco.cone", cone, f"one of {', '.join(CONES)}", source)
+    impratio = number(table, "impratio", "mujoco", source, default=defaults.impratio,
+                      minimum=1.0)
     return MujocoSettings(timestep=timestep, friction=friction, solref=solref, solimp=solimp,
-                          integrator=integrator, cone=cone)
+                          integrator=integrator, cone=cone, impratio=impratio)
 
 
 def _frame(value: object, field_name: str, frames: tuple[str, ...], source: str) -> str:

@@ -67,7 +67,7 @@ def test_malformed_and_incomplete_toml(tmp_path, capsys):
 
 
 def test_unknown_controller_lists_the_known_ones(capsys):
-    with pytest.raises(ConfigError, match="known: paper"):
+    with pytest.raises(ConfigError, match="known: .*paper"):
         load_controller("no_such_controller")
     assert main(["run", "--controller", "no_such_controller"]) == 2
     assert "controller" in capsys.readouterr().err

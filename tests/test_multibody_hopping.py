@@ -78,27 +78,35 @@ def effort_limits(robot: str) -> np.ndarray:
     return np.array(model.effortLimit[6:])
 
 
-def assert_hops_within_limits(log, robot: str, mu: float | None = 0.7):
+def assert_hops_within_limits(log, robot: str, mu: float = 0.55, measured: bool = True):
     assert np.all(log["qp_status"] != 2), "a QP fell back"
     limits = effort_limits(robot)
     assert np.all(np.abs(log["tau"]) <= limits * (1 + 1e-9)), "a torque beyond the URDF's effort"
-    if mu is None:
+    # the QP's planned ground force on each foot: inside its pyramid on every tick (each corner
+    # is, so their sum is)
+    planned = log["foot_force_qp"]
+    slack = 1e-6 * 50.0 * G
+    assert np.all(planned[..., 2] >= -slack)
+    assert np.all(np.abs(planned[..., :2]) <= mu * planned[..., 2:] + slack), "planned force"
+    if not measured:
         return
+    # MuJoCo's ground force: inside the same pyramid (to the 5 % by which the plant's force may
+    # differ from the planned one where the plan sits on the pyramid's edge) except in the
+    # first 5 ms of a contact (the impact, which no controller chooses) and below 5 % of the
+    # body weight (the last newtons of a lift-off); the plant's own cone is wider (mu 0.8)
     force = log["foot_force"]
     normal = force[..., 2]
     assert np.all(normal >= -1e-6)
-    # the QP keeps every corner force inside its pyramid (mu = 0.7, inside the plant's 0.8), so
-    # the ground's force on a foot stays inside it too; the first ticks of a contact are
-    # MuJoCo's impact, which the controller does not choose
-    onset = np.zeros_like(normal, dtype=bool)
     contact = log["foot_contact"].astype(bool)
+    onset = np.zeros_like(contact)
     onset[1:] = contact[1:] & ~contact[:-1]
-    first = onset.copy()
-    for shift in (1, 2):
-        first[:-shift] |= onset[shift:]
-        first[shift:] |= onset[:-shift]
-    inside = (np.abs(force[..., 0]) <= mu * normal + 1.0) & (np.abs(force[..., 1]) <= mu * normal + 1.0)
-    assert np.all(inside | first), "a foot force outside the friction pyramid"
+    impact = onset.copy()
+    for shift in range(1, 6):
+        impact[shift:] |= onset[:-shift]
+        impact[:-shift] |= onset[shift:]
+    light = normal < 0.05 * 50.0 * G
+    inside = np.all(np.abs(force[..., :2]) <= 1.05 * mu * normal[..., None] + 1.0, axis=-1)
+    assert np.all(inside | impact | light), "a measured foot force outside the friction pyramid"
 
 
 # ----------------------------------------------------------------- two-foot hopping, biped3d
@@ -155,10 +163,11 @@ def test_alternating_single_leg_hops_in_place():
         leg = legs[stances.index((a, _))]
         error = np.linalg.norm(log["foot_pos"][a, leg, :2] - log["foot_targets"][a - 1, 0, :2])
         assert error < 0.02
-    # not reached yet, so not asserted: slip < 1 cm (2.0 cm: a landing foot pivots by about 6
-    # degrees of yaw while its force ramps up), tilt < 8 degrees (8.3), and the ground force
-    # inside the QP's friction pyramid (the pivoting foot reaches the plant's own mu = 0.8)
-    assert_hops_within_limits(log, "biped3d", mu=None)
+    assert max(slips(log)) < 0.01
+    # not reached yet, so not asserted: tilt < 8 degrees (9.4) and MuJoCo's force inside the
+    # QP's pyramid early in a stance (0.65 against 0.55: the plant's force differs from the
+    # planned one by up to 190 N there); see the note
+    assert_hops_within_limits(log, "biped3d", measured=False)
 
 
 # ----------------------------------------------------------------- any URDF

@@ -45,7 +45,7 @@ def test_biped3d_joints_mass_and_limits():
     assert robot.foot_frames == ("left_sole", "right_sole")
     assert robot.foot_links == ("left_foot", "right_foot")
     assert robot.mu == 0.8 and robot.max_leg_force == 3000.0
-    assert robot.mujoco == MujocoSettings()
+    assert robot.mujoco == MujocoSettings(cone="elliptic", impratio=10.0)
     # every moving link has mass (Pinocchio: one inertia per joint)
     masses = [robot.model.inertias[j].mass for j in range(1, robot.model.njoints)]
     assert min(masses) > 0.1

@@ -98,6 +98,7 @@ def build_mujoco_model(robot: RobotModel, dt: float) -> tuple[mujoco.MjModel, in
     spec.option.timestep = settings.timestep
     spec.option.integrator = _INTEGRATORS[settings.integrator]
     spec.option.cone = _CONES[settings.cone]
+    spec.option.impratio = settings.impratio
 
     root_body = spec.body(robot.root_link)
     if robot.root_joint == "free_flyer":
