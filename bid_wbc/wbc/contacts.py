@@ -201,10 +201,14 @@ class FootContact(Contact):
     ``-damping * twist`` (linear rows first, world-aligned); with one point only its linear
     acceleration is constrained (a point foot can roll).  The damping [1/s] drains the drift of
     a foot that the simulator lets slide a little.
+
+    With ``offsets`` (k, 3), the points' positions in ``frame`` [m], a flat foot's point
+    Jacobians come from the frame's 6D Jacobian (``J_i = J_lin - [R o_i]x J_ang``) instead of
+    one Pinocchio frame each.
     """
 
     def __init__(self, name: str, frame: str, points: tuple[str, ...], mu: float,
-                 max_force: float, damping: float = 0.0):
+                 max_force: float, damping: float = 0.0, offsets: np.ndarray | None = None):
         if not points:
             raise ValueError(f"FootContact {name!r}: needs at least one contact point")
         self.name = name
@@ -216,6 +220,9 @@ class FootContact(Contact):
         k = len(self.points)
         self.n_points = k
         self.spatial = k >= 3
+        self.offsets = None
+        if offsets is not None and self.spatial:
+            self.offsets = np.array(offsets, dtype=float).reshape(k, 3)
         self._jacobian = None
         pyramid = _pyramid_rows(self.mu)
         rows = np.zeros((5 * k + 1, 3 * k))
@@ -233,7 +240,7 @@ class FootContact(Contact):
         self._eq_rhs = np.zeros(6 if self.spatial else 3)
 
     def frames(self):
-        return self.points
+        return () if self.offsets is not None else self.points
 
     def frames_with_derivatives(self):
         return () if self.spatial else (self.frame,)
@@ -249,8 +256,16 @@ class FootContact(Contact):
     def compute(self, state, layout):
         if self._jacobian is None or self._jacobian.shape[1] != layout.nv:
             self._jacobian = np.zeros((3 * self.n_points, layout.nv))
-        for i, point in enumerate(self.points):
-            self._jacobian[3 * i:3 * i + 3] = state.frame_jacobian(point)
+        if self.offsets is not None:
+            jacobian6 = state.frame_jacobian6(self.frame)
+            arms = self.offsets @ state.frame_rotation(self.frame).T  # (k, 3) world
+            angular = jacobian6[3:]
+            points = self._jacobian.reshape(self.n_points, 3, layout.nv)
+            points[:] = jacobian6[None, :3] - np.cross(arms[:, :, None], angular[None],
+                                                       axisa=1, axisb=1, axisc=1)
+        else:
+            for i, point in enumerate(self.points):
+                self._jacobian[3 * i:3 * i + 3] = state.frame_jacobian(point)
         if self.spatial:
             eq_vdot = state.frame_jacobian6(self.frame)
             np.multiply(state.frame_twist(self.frame), -self.damping, out=self._eq_rhs)

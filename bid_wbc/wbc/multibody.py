@@ -127,14 +127,15 @@ class MultibodyController:
         self.state = state = WbcState(robot, self.model)
         self.foot_frames = robot.foot_frames
         self.feet: list[FootContact] = []
-        for leg, frame, points in zip(LEGS, robot.foot_frames, robot.contact_frames):
+        for leg, frame, points, offsets in zip(LEGS, robot.foot_frames, robot.contact_frames,
+                                               robot.contact_points):
             points = tuple(points)
             contact_frame = frame if len(points) >= 3 else points[0]
             self.feet.append(FootContact(leg, contact_frame, points, mu, max_force,
-                                         s.contact_damping))
+                                         s.contact_damping, offsets=offsets))
         self.flat_feet = all(foot.spatial for foot in self.feet)
         for foot in self.feet:
-            for point in foot.points:
+            for point in foot.frames():
                 state.register_frame(point)
             for frame in foot.frames_with_derivatives():
                 state.register_frame(frame, derivatives=True)

@@ -157,7 +157,15 @@ class QpBuilder:
     def _add_task(self, task: Task, state: WbcState, H: np.ndarray, g: np.ndarray) -> None:
         A, b = task.compute(state, self.layout)
         unit = task.unit(self.layout)
-        A_n = A * (self.layout.scale / unit)
+        layout = self.layout
+        if task.vdot_only:  # most tasks act on v_dot alone: only the (nv, nv) block changes
+            nv = layout.nv
+            A_n = A[:, :nv] * (layout.accel_scale / unit)
+            weighted = task.weight * A_n.T
+            H[:nv, :nv] += weighted @ A_n
+            g[:nv] -= weighted @ (b * (1.0 / unit))
+            return
+        A_n = A * (layout.scale / unit)
         weighted = task.weight * A_n.T
         H += weighted @ A_n
         g -= weighted @ (b * (1.0 / unit))

@@ -4,7 +4,8 @@ One ``proxqp.dense.QP`` per problem size (stance and flight differ), built once 
 (computing the Ruiz preconditioner), then each tick ``update`` (preconditioner kept: it costs
 most of a cold solve, DESIGN pitfall 10) + ``solve`` warm-started from the previous result.
 A warm start that fails is retried once from a cold start in the same tick; after a failure
-the next tick starts cold.
+the next tick starts cold.  The duality gap is part of the convergence test: without it a warm
+start stays "solved" after a change of the bounds alone.
 """
 from __future__ import annotations
 
@@ -60,6 +61,13 @@ class QpSolver:
             qp.settings.eps_rel = 0.0
             qp.settings.max_iter = self.max_iter
             qp.settings.verbose = False
+            # a warm start whose primal and dual residuals still vanish after an update of the
+            # bounds alone (a contact's force ramp) is not optimal when its multipliers no longer
+            # match the active set: without the duality-gap test ProxQP 0.8 reports it solved in
+            # 0 iterations
+            qp.settings.check_duality_gap = True
+            qp.settings.eps_duality_gap_abs = self.eps_abs
+            qp.settings.eps_duality_gap_rel = 0.0
             # set before init: switching to it after init, before a first solve, segfaults
             qp.settings.initial_guess = _WARM
             qp.init(H, problem.g, A, b, C, l, u, compute_preconditioner=True)

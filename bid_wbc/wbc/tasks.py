@@ -24,10 +24,13 @@ class Task:
         name: label (for inspection).
         weight: dimensionless weight (>= 0).
         constant: True when (A, b) never change, so the QP builder may cache its contribution.
+        vdot_only: True when A is zero outside the v_dot columns (the builder then updates
+            only the v_dot block of the cost).
     """
 
     name = "task"
     constant = False
+    vdot_only = False
 
     def __init__(self, weight: float):
         self.weight = float(weight)
@@ -48,6 +51,7 @@ class LinearMomentumTask(Task):
     where the template gives ``F_com,des = F_leg,des + m g`` (28), g = (0, 0, -9.81) m/s^2.
     """
 
+    vdot_only = True
     name = "linear_momentum"
 
     def __init__(self, weight: float):
@@ -70,6 +74,7 @@ class LinearMomentumTask(Task):
 class AngularMomentumTask(Task):
     """Rate of the centroidal angular momentum equals ``target`` (default 0) [N m]."""
 
+    vdot_only = True
     name = "angular_momentum"
 
     def __init__(self, weight: float):
@@ -92,6 +97,7 @@ class FramePositionTask(Task):
     registered with the state (:meth:`WbcState.register_frame`).
     """
 
+    vdot_only = True
     name = "frame_position"
 
     def __init__(self, frame: str, weight: float, kp: float, kd: float):
@@ -126,6 +132,7 @@ class FrameOrientationTask(Task):
     world frame.  The frame must be registered with ``spatial=True``.
     """
 
+    vdot_only = True
     name = "frame_orientation"
 
     def __init__(self, frame: str, weight: float, kp: float, kd: float):
@@ -161,6 +168,7 @@ class FrameOrientationTask(Task):
 class PostureTask(Task):
     """Actuated joint accelerations follow a PD towards a reference posture [rad/s^2]."""
 
+    vdot_only = True
     name = "posture"
 
     def __init__(self, q_ref: np.ndarray, root_nv: int, weight: float, kp: float, kd: float):
