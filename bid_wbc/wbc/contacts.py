@@ -259,10 +259,13 @@ class FootContact(Contact):
         if self.offsets is not None:
             jacobian6 = state.frame_jacobian6(self.frame)
             arms = self.offsets @ state.frame_rotation(self.frame).T  # (k, 3) world
-            angular = jacobian6[3:]
+            rx, ry, rz = arms[:, 0:1], arms[:, 1:2], arms[:, 2:3]
+            wx, wy, wz = jacobian6[3], jacobian6[4], jacobian6[5]
             points = self._jacobian.reshape(self.n_points, 3, layout.nv)
-            points[:] = jacobian6[None, :3] - np.cross(arms[:, :, None], angular[None],
-                                                       axisa=1, axisb=1, axisc=1)
+            # J_i = J_lin - r_i x J_ang, column by column
+            points[:, 0] = jacobian6[0] - (ry * wz - rz * wy)
+            points[:, 1] = jacobian6[1] - (rz * wx - rx * wz)
+            points[:, 2] = jacobian6[2] - (rx * wy - ry * wx)
         else:
             for i, point in enumerate(self.points):
                 self._jacobian[3 * i:3 * i + 3] = state.frame_jacobian(point)

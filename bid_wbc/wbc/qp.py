@@ -131,9 +131,22 @@ class QpBuilder:
             self._constant_key = key
         self.H[:] = self._H_const
         self.g[:] = self._g_const
+        stacked_A, stacked_b = [], []
         for task in tasks:
-            if not task.constant and task.weight > 0.0:
+            if task.constant or task.weight <= 0.0:
+                continue
+            if task.vdot_only:  # most tasks act on v_dot alone: stack them, one product below
+                A, b = task.compute(state, layout)
+                unit = task.unit(layout)
+                root = np.sqrt(task.weight) / unit
+                stacked_A.append(A[:, :nv] * (root * layout.accel_scale))
+                stacked_b.append(b * root)
+            else:
                 self._add_task(task, state, self.H, self.g)
+        if stacked_A:
+            A_v = np.vstack(stacked_A)
+            self.H[:nv, :nv] += A_v.T @ A_v
+            self.g[:nv] -= A_v.T @ np.concatenate(stacked_b)
         # ---- dynamics rows: (M v_dot - sum J^T f - S^T tau) / F = -h / F
         self.A[:nv, :nv] = state.mass_matrix * (layout.accel_scale / force_scale)
         self.b[:nv] = state.nonlinear * (-1.0 / force_scale)
@@ -157,15 +170,7 @@ class QpBuilder:
     def _add_task(self, task: Task, state: WbcState, H: np.ndarray, g: np.ndarray) -> None:
         A, b = task.compute(state, self.layout)
         unit = task.unit(self.layout)
-        layout = self.layout
-        if task.vdot_only:  # most tasks act on v_dot alone: only the (nv, nv) block changes
-            nv = layout.nv
-            A_n = A[:, :nv] * (layout.accel_scale / unit)
-            weighted = task.weight * A_n.T
-            H[:nv, :nv] += weighted @ A_n
-            g[:nv] -= weighted @ (b * (1.0 / unit))
-            return
-        A_n = A * (layout.scale / unit)
+        A_n = A * (self.layout.scale / unit)
         weighted = task.weight * A_n.T
         H += weighted @ A_n
         g -= weighted @ (b * (1.0 / unit))
