@@ -75,6 +75,8 @@ def bench_qp(samples: int = 2000) -> float:
 
 
 MULTIBODY_ROBOT = "biped3d"
+#: (controller, gait) of the multibody runs: two-foot hopping, alternating single-leg hops
+MULTIBODY_RUNS = (("biped3d_hop", "two_feet"), ("biped3d", "alternating"))
 
 
 def _hop_scenario(duration: float):
@@ -108,48 +110,55 @@ def _recorded_wbc_ticks(ticks: list):
         cls.observe, cls.solve = observe, solve
 
 
-def multibody_states(duration: float = 2.0) -> list[tuple]:
-    """``(q, v, FootCommand)`` of every tick of a two-foot and an alternating hop-in-place run
-    of biped3d (``duration`` [s] each), in the order they ran."""
+def multibody_states(controller: str, gait: str, duration: float = 2.0) -> list[tuple]:
+    """``(q, v, FootCommand)`` of every tick of a hop-in-place run of biped3d with
+    ``controller`` and ``gait`` (``duration`` [s]), in the order they ran."""
     ticks: list = []
-    for gait in ("two_feet", "alternating"):
-        with _recorded_wbc_ticks(ticks):
-            result = simulate(MULTIBODY_ROBOT, _hop_scenario(duration),
-                              RunOptions(robot=MULTIBODY_ROBOT, gait=gait))
-        if result.summary["status"] != "ok":
-            raise RuntimeError(f"benchmark run ({gait}) fell: {result.summary['reason']}")
+    with _recorded_wbc_ticks(ticks):
+        result = simulate(controller, _hop_scenario(duration),
+                          RunOptions(robot=MULTIBODY_ROBOT, gait=gait))
+    if result.summary["status"] != "ok":
+        raise RuntimeError(f"benchmark run ({controller}, {gait}) fell: "
+                           f"{result.summary['reason']}")
     return ticks
 
 
 def bench_multibody_tick(samples: int = 300, duration: float = 2.0) -> dict:
     """Whole-body control tick of biped3d [us]: the Pinocchio update
     ``MultibodyController.observe(q, v)`` + the QP ``solve(FootCommand)``, on the states and
-    commands of real runs (:func:`multibody_states`), replayed in order (warm starts as in the
-    loop) until each kind has ``samples`` ticks.
+    commands of real runs (:data:`MULTIBODY_RUNS`, :func:`multibody_states`), each replayed in
+    order on a controller with that run's settings (warm starts as in the loop) until each kind
+    of tick has ``samples`` ticks.
 
     Returns medians for single support (one foot in stance), double support (two feet) and
-    flight, and ``p99``: the 99th percentile over all the timed stance ticks.
+    flight, and ``p99_us``: the 99th percentile over all the timed stance ticks.
     """
     from .config import load_controller
     from .pipeline import wbc_settings
     from .robot import load_robot
     from .wbc.multibody import MultibodyController
 
-    ticks = multibody_states(duration)
-    controller = load_controller(MULTIBODY_ROBOT)
-    wbc = MultibodyController(load_robot(MULTIBODY_ROBOT), wbc_settings(controller, False),
-                              controller.template.gravity)
-    observe, solve, clock = wbc.observe, wbc.solve, time.perf_counter
+    robot = load_robot(MULTIBODY_ROBOT)
+    replays = []
+    for name, gait in MULTIBODY_RUNS:
+        controller = load_controller(name)
+        wbc = MultibodyController(robot, wbc_settings(controller, False),
+                                  controller.template.gravity)
+        replays.append((wbc, multibody_states(name, gait, duration)))
+    clock = time.perf_counter
     times: dict[int, list[float]] = {0: [], 1: [], 2: []}
-    for q, v, command in ticks[:50]:  # warm up (builders, caches)
-        observe(q, v)
-        solve(command)
+    for wbc, ticks in replays:
+        for q, v, command in ticks[:50]:  # warm up (builders, caches)
+            wbc.observe(q, v)
+            wbc.solve(command)
     while min(len(t) for t in times.values()) < samples:
-        for q, v, command in ticks:
-            start = clock()
-            observe(q, v)
-            solve(command)
-            times[len(command.stance_legs)].append((clock() - start) * 1e6)
+        for wbc, ticks in replays:
+            observe, solve = wbc.observe, wbc.solve
+            for q, v, command in ticks:
+                start = clock()
+                observe(q, v)
+                solve(command)
+                times[len(command.stance_legs)].append((clock() - start) * 1e6)
     stance = times[1] + times[2]
     return {"single_us": statistics.median(times[1]), "double_us": statistics.median(times[2]),
             "flight_us": statistics.median(times[0]),
@@ -158,12 +167,13 @@ def bench_multibody_tick(samples: int = 300, duration: float = 2.0) -> dict:
 
 def bench_multibody_loop(repeats: int = 3, duration: float = 2.0) -> float:
     """Median closed-loop speed [ticks/s] of biped3d hopping in place on both feet in MuJoCo
-    (template + Pinocchio + QP + MuJoCo + log), ``duration`` [s] runs."""
+    (controller biped3d_hop; template + Pinocchio + QP + MuJoCo + log), ``duration`` [s] runs."""
+    controller, gait = MULTIBODY_RUNS[0]
     rates = []
     for _ in range(repeats):
         start = time.perf_counter()
-        result = simulate(MULTIBODY_ROBOT, _hop_scenario(duration),
-                          RunOptions(robot=MULTIBODY_ROBOT, gait="two_feet"))
+        result = simulate(controller, _hop_scenario(duration),
+                          RunOptions(robot=MULTIBODY_ROBOT, gait=gait))
         rates.append(result.summary["ticks"] / (time.perf_counter() - start))
     return statistics.median(rates)
 

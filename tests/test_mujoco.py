@@ -76,7 +76,9 @@ def test_only_the_feet_collide_with_the_floor(setup):
         np.testing.assert_allclose(model.geom_solimp[g][:3], robot.mujoco.solimp)
     assert model.opt.timestep == robot.mujoco.timestep
     assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    assert model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
+    cones = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
+    assert model.opt.cone == cones[robot.mujoco.cone]
+    assert model.opt.impratio == robot.mujoco.impratio
 
 
 def test_actuators_follow_pinocchio_order_and_limits(setup):

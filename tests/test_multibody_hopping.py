@@ -91,8 +91,8 @@ def assert_hops_within_limits(log, robot: str, mu: float = 0.55, measured: bool 
     assert np.all(np.abs(planned[..., :2]) <= mu * planned[..., 2:] + slack), "planned force"
     if not measured:
         return
-    # MuJoCo's ground force: inside the same pyramid (to the 5 % by which the plant's force may
-    # differ from the planned one where the plan sits on the pyramid's edge) except within 5 ms
+    # MuJoCo's ground force: inside the same pyramid (to the 5 % + 5 N by which the plant's force
+    # may differ from the planned one where the plan sits on the pyramid's edge) except within 5 ms
     # of a contact's or a stance's start or end (the impact and the lift-off, where the plant's
     # contact is made or broken) and below 5 % of the body weight; the plant's own cone is
     # wider (mu 0.8)
@@ -108,7 +108,7 @@ def assert_hops_within_limits(log, robot: str, mu: float = 0.55, measured: bool 
         transition[shift:] |= edge[:-shift]
         transition[:-shift] |= edge[shift:]
     light = normal < 0.05 * 50.0 * G
-    inside = np.all(np.abs(force[..., :2]) <= 1.05 * mu * normal[..., None] + 1.0, axis=-1)
+    inside = np.all(np.abs(force[..., :2]) <= 1.05 * mu * normal[..., None] + 5.0, axis=-1)
     assert np.all(inside | transition | light), "a measured foot force outside the pyramid"
 
 

@@ -8,7 +8,8 @@
   force, which feet are in stance, the swing-foot references, the heading) and returns the joint
   torques of a :class:`MultibodyResult`.
 
-The QP is the one of :mod:`bid_wbc.wbc.qp` over ``[v_dot, corner forces, torques]``:
+The QP is the one of :mod:`bid_wbc.wbc.qp` over ``[v_dot, corner forces]``, the torques
+eliminated (recovered from the actuated rows of the dynamics, their limits as inequalities):
 
 * every stance foot is a :class:`~bid_wbc.wbc.contacts.FootContact` (its contact points, each
   unilateral and in the friction pyramid; the foot does not accelerate);
@@ -188,7 +189,7 @@ class MultibodyController:
             for index, contact in enumerate(contacts):
                 leg = LEGS.index(contact.name)
                 foot_force[leg] = x[layout.force(index)].reshape(-1, 3).sum(axis=0)
-            tau = x[layout.tau].copy()
+            tau = self._builder.torques(x)
             self._last_tau[:] = tau
             active = frozenset(self.solver.active_groups(problem, out.z))
             return MultibodyResult(tau, foot_force, x[layout.vdot].copy(), QpStatus.SOLVED,
@@ -259,10 +260,13 @@ class MultibodyController:
         key = tuple(c.name for c in contacts)
         builder = self._builders.get(key)
         if builder is None:
-            layout = VariableLayout(self.model.nv, key, self.robot.n_actuated, *self._scales,
+            # torques eliminated (as TSID does): x = [v_dot, corner forces]
+            layout = VariableLayout(self.model.nv, key, 0, *self._scales,
                                     contact_points=tuple(c.n_points for c in contacts))
-            builder = QpBuilder(layout, contacts, state, self.robot.torque_limits)
+            builder = QpBuilder(layout, contacts, state, self.robot.torque_limits,
+                                eliminated=self.robot.n_actuated)
             self._builders[key] = builder
+        self._builder = builder
         self.last_problem = builder.build(state, tasks, contacts)
         return self.last_problem, contacts
 

@@ -8,7 +8,13 @@ The problem, in the normalised variables ``x = x_phys / layout.scale``::
                 l <= C x <= u      contact inequalities, torque limits
 
 ``H, g`` sum the tasks' ``1/2 w ||(A_t x_phys - b_t) / unit_t||^2``.  Dynamics rows are divided by
-``layout.force_scale``.  :class:`QpBuilder` writes into preallocated buffers each tick (constant
+``layout.force_scale``.
+
+With ``eliminated`` actuated coordinates (multibody robots, as TSID does) the torques are not
+variables: ``x = [v_dot, f]``, only the unactuated (root) dynamics rows are equalities, the
+torques ``tau = (M v_dot + h - J^T f)[actuated]`` are recovered from the actuated rows
+(:meth:`QpBuilder.torques`) and their limits are inequalities on that expression: the same
+problem in fewer variables.  :class:`QpBuilder` writes into preallocated buffers each tick (constant
 parts, e.g. the regularisation and the actuation matrix, are built once).
 """
 from __future__ import annotations
@@ -78,11 +84,16 @@ class QpBuilder:
     """Builds :class:`QpProblem` for a fixed layout into preallocated buffers."""
 
     def __init__(self, layout: VariableLayout, contacts: Sequence[Contact], state: WbcState,
-                 torque_limits: np.ndarray):
+                 torque_limits: np.ndarray, eliminated: int = 0):
         self.layout = layout
         n, nv = layout.n, layout.nv
+        if eliminated and layout.n_tau:
+            raise BidError("QpBuilder: torques are either variables or eliminated, not both")
+        self.eliminated = int(eliminated)
         rows = [contact.compute(state, layout) for contact in contacts]
-        n_eq = nv + sum(len(r.eq_rhs) for r in rows)
+        n_dyn = nv - self.eliminated  # dynamics rows that are equalities
+        self.n_dyn = n_dyn
+        n_eq = n_dyn + sum(len(r.eq_rhs) for r in rows)
         self.limited = np.flatnonzero(np.isfinite(torque_limits))
         n_in = sum(len(r.in_lower) for r in rows) + len(self.limited)
         self.H = np.zeros((n, n))
@@ -92,9 +103,13 @@ class QpBuilder:
         self.C = np.zeros((n_in, n))
         self.l = np.zeros(n_in)
         self.u = np.zeros(n_in)
-        root_nv = nv - layout.n_tau
+        root_nv = nv - layout.n_tau - self.eliminated
+        self.root_nv = root_nv
+        # dynamics in physical units, [M | -J^T] (nv, nv + n_forces); the torques act on the
+        # actuated rows
+        self.dynamics = np.zeros((nv, nv + layout.n_forces))
         # constant block: -S^T tau in the actuated dynamics rows (normalised)
-        self.A[root_nv:nv, layout.tau] = -np.eye(layout.n_tau) * layout.torque_scale \
+        self.A[root_nv:n_dyn, layout.tau] = -np.eye(layout.n_tau) * layout.torque_scale \
             / layout.force_scale
         eq_labels = ["dynamics:root"] * root_nv + ["dynamics:joints"] * layout.n_tau
         in_groups: list = []
@@ -102,10 +117,13 @@ class QpBuilder:
             eq_labels += [f"contact:{contact.name}"] * len(r.eq_rhs)
             in_groups += list(r.in_groups)
         start = n_in - len(self.limited)
+        self._torque_rows = slice(start, n_in)
+        self._limits = np.asarray(torque_limits, dtype=float)[self.limited]
         for k, joint in enumerate(self.limited):
-            self.C[start + k, layout.tau.start + joint] = 1.0
-            self.u[start + k] = torque_limits[joint] / layout.torque_scale
-            self.l[start + k] = -self.u[start + k]
+            if not self.eliminated:
+                self.C[start + k, layout.tau.start + joint] = 1.0
+                self.u[start + k] = torque_limits[joint] / layout.torque_scale
+                self.l[start + k] = -self.u[start + k]
             in_groups.append(("torque_limit", "torque_limit"))
         self.eq_labels = tuple(eq_labels)
         self.in_groups = tuple(in_groups)
@@ -148,13 +166,14 @@ class QpBuilder:
             self.H[:nv, :nv] += A_v.T @ A_v
             self.g[:nv] -= A_v.T @ np.concatenate(stacked_b)
         # ---- dynamics rows: (M v_dot - sum J^T f - S^T tau) / F = -h / F
-        self.A[:nv, :nv] = state.mass_matrix * (layout.accel_scale / force_scale)
-        self.b[:nv] = state.nonlinear * (-1.0 / force_scale)
-        eq_row, in_row = nv, 0
+        n_dyn = self.n_dyn
+        dynamics = self.dynamics
+        dynamics[:, :nv] = state.mass_matrix
+        eq_row, in_row = n_dyn, 0
         for index, contact in enumerate(contacts):
             rows = contact.compute(state, layout)
             cols = layout.force(index)
-            self.A[:nv, cols] = -rows.jacobian.T
+            dynamics[:, cols] = -rows.jacobian.T
             k = len(rows.eq_rhs)
             self.A[eq_row:eq_row + k, :nv] = rows.eq_vdot * (layout.accel_scale / rows.eq_unit)
             self.A[eq_row:eq_row + k, cols] = rows.eq_force * (force_scale / rows.eq_unit)
@@ -165,7 +184,27 @@ class QpBuilder:
             self.l[in_row:in_row + m] = rows.in_lower * (1.0 / force_scale)
             self.u[in_row:in_row + m] = rows.in_upper * (1.0 / force_scale)
             in_row += m
+        nf = nv + layout.n_forces
+        scale = layout.scale[:nf] * (1.0 / force_scale)
+        np.multiply(dynamics[:n_dyn], scale, out=self.A[:n_dyn, :nf])
+        self.b[:n_dyn] = state.nonlinear[:n_dyn] * (-1.0 / force_scale)
+        if self.eliminated and len(self.limited):
+            # -tau_max <= (M v_dot - J^T f + h)[joint] <= tau_max, normalised by the torque scale
+            joints = self.root_nv + self.limited
+            torque_scale = layout.torque_scale
+            self.C[self._torque_rows, :nf] = dynamics[joints] * (layout.scale[:nf] / torque_scale)
+            h = state.nonlinear[joints]
+            self.u[self._torque_rows] = (self._limits - h) * (1.0 / torque_scale)
+            self.l[self._torque_rows] = (-self._limits - h) * (1.0 / torque_scale)
+        self._nonlinear = state.nonlinear
         return self.problem
+
+    def torques(self, x_phys: np.ndarray) -> np.ndarray:
+        """Eliminated torques of a solution (physical units): (M v_dot + h - J^T f)[actuated]
+        [N m]."""
+        nf = self.layout.nv + self.layout.n_forces
+        root = self.root_nv
+        return self.dynamics[root:] @ x_phys[:nf] + self._nonlinear[root:]
 
     def _add_task(self, task: Task, state: WbcState, H: np.ndarray, g: np.ndarray) -> None:
         A, b = task.compute(state, self.layout)

@@ -75,7 +75,16 @@ class WbcState:
             self._twist[name] = np.zeros(6)
             self._drift6[name] = np.zeros(6)
             self._rotation[name] = np.eye(3)
-            derivatives = True
+            self._frames.pop(name, None)
+            self._derivatives.discard(name)
+            # the linear quantities are views of the 6D ones (linear rows first)
+            self._jacobian[name] = self._jacobian6[name][:3]
+            self._velocity[name] = self._twist[name][:3]
+            self._drift[name] = self._drift6[name][:3]
+            self._position[name] = np.zeros(3)
+            return
+        if name in self._spatial:
+            return
         if name not in self._frames:
             self._frames[name] = self.robot.frame_id(name)
             self._jacobian[name] = np.zeros((3, self.model.nv))
@@ -105,8 +114,8 @@ class WbcState:
         pin.computeCentroidalMapTimeVariation(model, data, q, v)
         self.centroidal_map[:] = data.Ag.reshape(self._wide)
         np.dot(data.dAg.reshape(self._wide), v, out=self.centroidal_drift)
-        if self._frames:
-            if self._derivatives:
+        if self._frames or self._spatial:
+            if self._derivatives or self._spatial:
                 pin.forwardKinematics(model, data, q, v, self._zero_acc)
             pin.computeJointJacobians(model, data, q)
             pin.updateFramePlacements(model, data)
@@ -125,7 +134,9 @@ class WbcState:
                 self._twist[name][:] = pin.getFrameVelocity(model, data, frame_id, _LWA).vector
                 self._drift6[name][:] = pin.getFrameClassicalAcceleration(model, data, frame_id,
                                                                           _LWA).vector
-                self._rotation[name][:] = data.oMf[frame_id].rotation
+                placement = data.oMf[frame_id]
+                self._rotation[name][:] = placement.rotation
+                self._position[name][:] = placement.translation
         self.updated = True
 
     @property
