@@ -70,7 +70,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
 
     run = sub.add_parser("run", help="run the closed loop and print a summary")
-    run.add_argument("--controller", default="paper", help="controller name or TOML path [paper]")
+    run.add_argument("--controller", default=None,
+                     help="controller name or TOML path [the one named after --robot if "
+                          "shipped (biped3d), else paper]")
     run.add_argument("--scenario", help="scenario name or TOML path [default]")
     run.add_argument("--duration", type=_number("--duration", positive=True), help="override the duration [s]")
     run.add_argument("--dt", type=_number("--dt", positive=True), help="control period [s] (default 0.001)")
@@ -167,11 +169,23 @@ class _LazyLiveView:
         self._view.on_tick(row)
 
 
+def _default_controller(args) -> str:
+    """``--controller``, else the shipped controller named after ``--robot``, else "paper"."""
+    if args.controller is not None:
+        return args.controller
+    from .resources import data_dir
+
+    name = Path(str(args.robot)).name
+    if (data_dir("controllers") / f"{name}.toml").is_file():
+        return name
+    return "paper"
+
+
 def cmd_run(args) -> int:
     from .config import load_controller
     from .run import RunOptions, simulate
 
-    controller = load_controller(args.controller)
+    controller = load_controller(_default_controller(args))
     scenario = _scenario_from_args(args)
     tracker = "direct" if args.no_projection else ("projection" if args.no_qp else "qp")
     options = RunOptions(tracker=tracker, robot=args.robot, max_leg_length=args.max_leg_length,
