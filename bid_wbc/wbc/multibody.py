@@ -149,6 +149,8 @@ class MultibodyController:
         self.momentum = LinearMomentumTask(s.w_momentum)
         self.angular = AngularMomentumTask(s.w_angular_momentum)
         self.torso = FrameOrientationTask(self.torso_frame, s.w_torso, s.torso_kp, s.torso_kd)
+        self.torso.yaw_weight = s.torso_yaw_weight
+        self.angular.yaw_weight = s.angular_momentum_yaw_weight
         self.swing_position = [FramePositionTask(frame, s.w_swing_foot, s.swing_kp, s.swing_kd)
                                for frame in robot.foot_frames]
         for frame in robot.foot_frames:
@@ -156,6 +158,8 @@ class MultibodyController:
         self.swing_orientation = [FrameOrientationTask(frame, s.w_swing_foot, s.swing_kp,
                                                        s.swing_kd)
                                   for frame in robot.foot_frames] if self.flat_feet else []
+        for task in self.swing_orientation:
+            task.yaw_weight = s.swing_yaw_weight
         self.posture = PostureTask(robot.posture, robot.root_nv, s.w_posture, s.posture_kp,
                                    s.posture_kd)
         self.regularisation = RegularisationTask(s.reg_acceleration, s.reg_force, s.reg_torque)

@@ -30,6 +30,9 @@ robots.  Every key is optional; unknown keys and out-of-range values raise
     angular_momentum_kd = 0.0    # [1/s]   (e: torso orientation error; 0, 0: rate -> 0)
     contact_damping = 20.0       # stance foot acceleration = -damping * its velocity [1/s]
     contact_ramp_time = 0.01     # a new contact's force limit ramps from 0 over this [s]
+    torso_yaw_weight = 1.0       # relative weight of the torso task's yaw row
+    angular_momentum_yaw_weight = 1.0  # ... of the angular-momentum task's yaw row
+    swing_yaw_weight = 1.0       # ... of the swing foot orientation's yaw row
     # Per-phase weights: tables [wbc.stance] and [wbc.flight] override any weight (w_*) in
     # that phase, e.g.  [wbc.flight]  w_torso = 0.01
 """
@@ -45,7 +48,8 @@ WEIGHTS = ("w_momentum", "w_angular_momentum", "w_swing_foot", "w_posture", "w_t
 _NON_NEGATIVE = ("w_angular_momentum", "w_swing_foot", "w_posture", "reg_acceleration",
                  "reg_force", "reg_torque", "swing_kp", "swing_kd", "posture_kp", "posture_kd",
                  "w_torso", "torso_kp", "torso_kd", "angular_momentum_kp",
-                 "angular_momentum_kd", "contact_damping", "contact_ramp_time")
+                 "angular_momentum_kd", "contact_damping", "contact_ramp_time",
+                 "torso_yaw_weight", "angular_momentum_yaw_weight", "swing_yaw_weight")
 
 
 @dataclass(frozen=True)
@@ -80,6 +84,9 @@ class WbcSettings:
     angular_momentum_kd: float = 0.0  # [1/s]
     contact_damping: float = 20.0     # [1/s]
     contact_ramp_time: float = 0.01   # [s]
+    torso_yaw_weight: float = 1.0
+    angular_momentum_yaw_weight: float = 1.0
+    swing_yaw_weight: float = 1.0
     stance: tuple[tuple[str, float], ...] = ()  # per-phase weight overrides ((name, value), ...)
     flight: tuple[tuple[str, float], ...] = ()
 

@@ -80,11 +80,17 @@ class AngularMomentumTask(Task):
     def __init__(self, weight: float):
         super().__init__(weight)
         self.target = np.zeros(3)
+        self.yaw_weight = 1.0  # relative weight of the rate about the world z axis
 
     def compute(self, state, layout):
         A = np.zeros((3, layout.n))
         A[:, layout.vdot] = state.centroidal_map[3:]
-        return A, self.target - state.centroidal_drift[3:]
+        b = self.target - state.centroidal_drift[3:]
+        if self.yaw_weight != 1.0:  # the world z row weighted apart
+            root = np.sqrt(self.yaw_weight)
+            A[2] *= root
+            b[2] *= root
+        return A, b
 
     def unit(self, layout):
         return layout.torque_scale
@@ -144,6 +150,7 @@ class FrameOrientationTask(Task):
         self.rotation = np.eye(3)
         self.angular_velocity = np.zeros(3)
         self.angular_acceleration = np.zeros(3)
+        self.yaw_weight = 1.0  # relative weight of the rotation about the world z axis
 
     def set_reference(self, rotation: np.ndarray, angular_velocity: np.ndarray | None = None,
                       angular_acceleration: np.ndarray | None = None) -> None:
@@ -162,7 +169,12 @@ class FrameOrientationTask(Task):
         omega = state.frame_twist(self.frame)[3:]
         desired = (self.angular_acceleration + self.kp * self.error(state)
                    + self.kd * (self.angular_velocity - omega))
-        return A, desired - state.frame_drift6(self.frame)[3:]
+        b = desired - state.frame_drift6(self.frame)[3:]
+        if self.yaw_weight != 1.0:  # the world z row weighted apart
+            root = np.sqrt(self.yaw_weight)
+            A[2] *= root
+            b[2] *= root
+        return A, b
 
 
 class PostureTask(Task):
