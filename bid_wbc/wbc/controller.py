@@ -141,7 +141,7 @@ class WholeBodyController:
                 self.state.register_frame(frame, derivatives=True)
         for task in self.swing_tasks.values():
             self.state.register_frame(task.frame, derivatives=True)
-        self.solver = QpSolver(s.eps_abs, s.max_iter)
+        self.solver = QpSolver(s.eps_abs, s.max_iter, s.time_limit)
         self._builders: dict[tuple[str, ...], QpBuilder] = {}
         self.last_problem: QpProblem | None = None
 

@@ -150,6 +150,8 @@ class MultibodyController:
         self.angular = AngularMomentumTask(s.w_angular_momentum)
         self.torso = FrameOrientationTask(self.torso_frame, s.w_torso, s.torso_kp, s.torso_kd)
         self.torso.yaw_weight = s.torso_yaw_weight
+        if (s.torso_yaw_kp, s.torso_yaw_kd) != (s.torso_kp, s.torso_kd):
+            self.torso.yaw_gains = (s.torso_yaw_kp, s.torso_yaw_kd)
         self.angular.yaw_weight = s.angular_momentum_yaw_weight
         self.swing_position = [FramePositionTask(frame, s.w_swing_foot, s.swing_kp, s.swing_kd)
                                for frame in robot.foot_frames]
@@ -222,6 +224,8 @@ class MultibodyController:
         tasks: list[Task] = [self.regularisation]
         torso = self.torso
         torso.weight = s.weight("w_torso", phase)
+        torso.yaw_weight = s.weight("torso_yaw_weight", phase)
+        self.angular.yaw_weight = s.weight("angular_momentum_yaw_weight", phase)
         torso.set_reference(heading, yaw_rate)
         if torso.weight > 0:
             tasks.append(torso)
@@ -256,6 +260,7 @@ class MultibodyController:
             if self.swing_orientation:
                 flat = self.swing_orientation[leg]
                 flat.weight = w_swing
+                flat.yaw_weight = s.weight("swing_yaw_weight", phase)
                 flat.set_reference(heading, yaw_rate)
                 tasks.append(flat)
         self.posture.weight = s.weight("w_posture", phase)

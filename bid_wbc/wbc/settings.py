@@ -18,7 +18,8 @@ robots.  Every key is optional; unknown keys and out-of-range values raise
     posture_kp = 100.0           # [1/s^2]
     posture_kd = 20.0            # [1/s]
     eps_abs = 1e-9               # ProxQP tolerance on the normalised problem (~5e-7 N for 50 kg)
-    max_iter = 200               # ProxQP iteration limit per solve (typical: 2-10)
+    max_iter = 200               # ProxQP iterations per tick, warm solve + cold retry (typical: 2-10)
+    time_limit = 0.02            # wall-clock limit per tick [s]: no cold retry once exceeded
     strict = false               # true: raise NoSolutionFound instead of the fallback
     # mu = 1.0                   # override robot.toml [contact] mu [-]
     # max_leg_force = 10000.0    # override robot.toml [contact] max_leg_force [N]
@@ -31,10 +32,12 @@ robots.  Every key is optional; unknown keys and out-of-range values raise
     contact_damping = 20.0       # stance foot acceleration = -damping * its velocity [1/s]
     contact_ramp_time = 0.01     # a new contact's force limit ramps from 0 over this [s]
     torso_yaw_weight = 1.0       # relative weight of the torso task's yaw row
+    torso_yaw_kp = 200.0         # the torso task's gains about the vertical [1/s^2]
+    torso_yaw_kd = 30.0          # [1/s]
     angular_momentum_yaw_weight = 1.0  # ... of the angular-momentum task's yaw row
     swing_yaw_weight = 1.0       # ... of the swing foot orientation's yaw row
-    # Per-phase weights: tables [wbc.stance] and [wbc.flight] override any weight (w_*) in
-    # that phase, e.g.  [wbc.flight]  w_torso = 0.01
+    # Per-phase weights: tables [wbc.stance] and [wbc.flight] override any weight (w_*, *_yaw_weight)
+    # in that phase, e.g.  [wbc.flight]  w_torso = 0.01
 """
 from __future__ import annotations
 
@@ -42,14 +45,21 @@ from dataclasses import dataclass, fields, replace
 
 from ..errors import ConfigError
 from ..tomlio import check_keys, finite_float, number
+from .solver import DEFAULT_TIME_LIMIT
 
-WEIGHTS = ("w_momentum", "w_angular_momentum", "w_swing_foot", "w_posture", "w_torso")
-"""Task weights that ``[wbc.stance]`` / ``[wbc.flight]`` may override."""
+MAX_ITER_LIMIT = 100_000
+"""Largest ``max_iter`` accepted (a tick of the point mass then takes at most ~0.1 s)."""
+
+WEIGHTS = ("w_momentum", "w_angular_momentum", "w_swing_foot", "w_posture", "w_torso",
+           "torso_yaw_weight", "angular_momentum_yaw_weight", "swing_yaw_weight")
+"""Task weights (and the yaw rows' relative weights) that ``[wbc.stance]`` / ``[wbc.flight]``
+may override."""
 _NON_NEGATIVE = ("w_angular_momentum", "w_swing_foot", "w_posture", "reg_acceleration",
                  "reg_force", "reg_torque", "swing_kp", "swing_kd", "posture_kp", "posture_kd",
                  "w_torso", "torso_kp", "torso_kd", "angular_momentum_kp",
                  "angular_momentum_kd", "contact_damping", "contact_ramp_time",
-                 "torso_yaw_weight", "angular_momentum_yaw_weight", "swing_yaw_weight")
+                 "torso_yaw_weight", "angular_momentum_yaw_weight", "swing_yaw_weight",
+                 "torso_yaw_kp", "torso_yaw_kd")
 
 
 @dataclass(frozen=True)
@@ -74,6 +84,7 @@ class WbcSettings:
     posture_kd: float = 20.0  # [1/s]
     eps_abs: float = 1e-9
     max_iter: int = 200
+    time_limit: float = DEFAULT_TIME_LIMIT  # [s]
     strict: bool = False
     mu: float | None = None            # [-] overrides the robot's mu when set
     max_leg_force: float | None = None  # [N] overrides the robot's max_leg_force when set
@@ -85,6 +96,8 @@ class WbcSettings:
     contact_damping: float = 20.0     # [1/s]
     contact_ramp_time: float = 0.01   # [s]
     torso_yaw_weight: float = 1.0
+    torso_yaw_kp: float = 200.0  # [1/s^2]
+    torso_yaw_kd: float = 30.0   # [1/s]
     angular_momentum_yaw_weight: float = 1.0
     swing_yaw_weight: float = 1.0
     stance: tuple[tuple[str, float], ...] = ()  # per-phase weight overrides ((name, value), ...)
@@ -102,9 +115,9 @@ class WbcSettings:
                              strict_min=name == "w_momentum")
         finite_float(self.w_momentum, "wbc.w_momentum", minimum=0.0, strict_min=True)
         finite_float(self.eps_abs, "wbc.eps_abs", minimum=0.0, maximum=1e-2, strict_min=True)
-        if isinstance(self.max_iter, bool) or not isinstance(self.max_iter, int) \
-                or self.max_iter < 1:
-            raise ConfigError("wbc.max_iter", self.max_iter, "must be an integer >= 1")
+        _check_max_iter(self.max_iter)
+        finite_float(self.time_limit, "wbc.time_limit", minimum=0.0, maximum=10.0,
+                     strict_min=True)
         if not isinstance(self.strict, bool):
             raise ConfigError("wbc.strict", self.strict, "must be true or false")
         for name in ("mu", "max_leg_force"):
@@ -146,10 +159,10 @@ class WbcSettings:
                 continue
             default = getattr(defaults, name)
             if name == "max_iter":
-                value = table[name]
-                if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                    raise ConfigError("wbc.max_iter", value, "must be an integer >= 1", source)
-                values[name] = value
+                values[name] = _check_max_iter(table[name], source)
+            elif name == "time_limit":
+                values[name] = number(table, name, "wbc", source, minimum=0.0, maximum=10.0,
+                                      strict_min=True)
             elif name == "strict":
                 if not isinstance(table[name], bool):
                     raise ConfigError("wbc.strict", table[name], "must be true or false", source)
@@ -162,3 +175,11 @@ class WbcSettings:
             else:
                 values[name] = number(table, name, "wbc", source, default=default, minimum=0.0)
         return cls(**values, **phases)
+
+
+def _check_max_iter(value, source: str | None = None) -> int:
+    """``wbc.max_iter``: an integer from 1 to :data:`MAX_ITER_LIMIT`."""
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_ITER_LIMIT:
+        raise ConfigError("wbc.max_iter", value,
+                          f"must be an integer from 1 to {MAX_ITER_LIMIT:,}", source)
+    return value

@@ -1,15 +1,24 @@
 """Persistent ProxQP solvers for :class:`bid_wbc.wbc.qp.QpProblem`.
 
 One ``proxqp.dense.QP`` per problem size (stance and flight differ), built once with ``init``
-(computing the Ruiz preconditioner), then each tick ``update`` (preconditioner kept: it costs
-most of a cold solve, DESIGN pitfall 10) + ``solve`` warm-started from the previous result.
-A warm start that fails is retried once from a cold start in the same tick; after a failure
-the next tick starts cold.  The duality gap is part of the convergence test: without it a warm
-start stays "solved" after a change of the bounds alone.
+(computing the Ruiz preconditioner), then each tick ``update`` (the preconditioner of ``init``
+is kept: recomputing it costs most of a cold solve) + ``solve`` warm-started from the previous
+result.  A warm start that fails is retried once from a cold start in the same tick; after a
+failure the next tick starts cold.  The duality gap is part of the convergence test: without it
+a warm start stays "solved" after a change of the bounds alone.
+
+Bounded work per tick: ``max_iter`` is the total of ProxQP's (inner) iterations over the warm
+solve and its cold retry, the figure ``SolverOutput.iterations`` reports.  ProxQP bounds its
+outer loop by ``settings.max_iter`` and each inner loop by ``settings.max_iter_in`` + 1
+iterations (0.8: 1501 by default, so a failing solve ran 200 x 1501 iterations); the solver
+sets both from the iterations left, their product never above it (:func:`iteration_limits`).
+``time_limit`` [s] bounds the wall-clock time: the cold retry is skipped (the tick is a
+failure, ``SolverOutput.timed_out``) once the warm solve alone took longer.
 """
 from __future__ import annotations
 
 import math
+import time
 from typing import NamedTuple
 
 import numpy as np
@@ -20,29 +29,53 @@ from .qp import QpProblem
 _WARM = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
 _COLD = proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
 _SOLVED = proxqp.PROXQP_SOLVED
+DEFAULT_TIME_LIMIT = 0.02
+"""Default wall-clock limit of one tick's QP [s] (``[wbc] time_limit``)."""
+
+
+def iteration_limits(budget: int) -> tuple[int, int]:
+    """ProxQP's ``(max_iter, max_iter_in)`` for at most ``budget`` >= 1 inner iterations in all.
+
+    An outer iteration runs at most ``max_iter_in + 1`` inner ones, so the total is at most
+    ``max_iter * (max_iter_in + 1)`` <= ``budget``: 20 outer x 10 inner for 200 (the solves of
+    the shipped runs take up to 13 outer and 65 inner iterations in all, rarely more than 5 inner
+    iterations per outer one).
+    """
+    budget = max(int(budget), 1)
+    inner = max(math.isqrt(budget // 2), 1)
+    return max(budget // inner, 1), inner - 1
 
 
 class SolverOutput(NamedTuple):
     """Result of :meth:`QpSolver.solve`: normalised primal ``x`` and inequality multipliers
     ``z`` (> 0 at an active upper bound, < 0 at an active lower bound), both copies; the ProxQP
-    status name and the iteration count."""
+    status name, the iteration count (warm solve and cold retry together, <= ``max_iter``) and
+    whether the time limit skipped the cold retry."""
 
     x: np.ndarray
     z: np.ndarray
     solved: bool
     status: str
     iterations: int
+    timed_out: bool = False
 
 
 class QpSolver:
     """Persistent ProxQP solvers, one per problem size (init once, then update + warm start)."""
 
-    def __init__(self, eps_abs: float = 1e-9, max_iter: int = 200):
+    def __init__(self, eps_abs: float = 1e-9, max_iter: int = 200,
+                 time_limit: float = DEFAULT_TIME_LIMIT):
         self.eps_abs = float(eps_abs)
         self.max_iter = int(max_iter)
+        if self.max_iter < 1:
+            raise ValueError(f"max_iter = {max_iter!r}: must be >= 1")
+        self.time_limit = float(time_limit)
+        if not self.time_limit > 0:
+            raise ValueError(f"time_limit = {time_limit!r}: must be > 0 [s]")
         self._solvers: dict[tuple[int, int, int], proxqp.dense.QP] = {}
         self._cold: set[tuple[int, int, int]] = set()
         self.n_init = 0  # number of ProxQP initialisations so far (for inspection / tests)
+        self.n_timeouts = 0  # ticks whose cold retry the time limit skipped
 
     def solve(self, problem: QpProblem) -> SolverOutput:
         """Solve ``problem``; never raises on a solver failure (see ``SolverOutput.solved``)."""
@@ -55,11 +88,12 @@ class QpSolver:
             C = l = u = None
         qp = self._solvers.get(key)
         warm = qp is not None and key not in self._cold
+        started = time.perf_counter()
         if qp is None:
             qp = proxqp.dense.QP(*key)
             qp.settings.eps_abs = self.eps_abs
             qp.settings.eps_rel = 0.0
-            qp.settings.max_iter = self.max_iter
+            self._limit(qp, self.max_iter)
             qp.settings.verbose = False
             # a warm start whose primal and dual residuals still vanish after an update of the
             # bounds alone (a contact's force ramp) is not optimal when its multipliers no longer
@@ -75,8 +109,9 @@ class QpSolver:
             self.n_init += 1
             qp.solve()
         else:
-            # keep the preconditioner of init (DESIGN pitfall 10)
+            # keep the preconditioner of init (recomputing it costs most of a cold solve)
             qp.update(H, problem.g, A, b, C, l, u, False)
+            self._limit(qp, self.max_iter)
             if warm:
                 qp.solve()
             else:
@@ -84,20 +119,33 @@ class QpSolver:
         results = qp.results
         info = results.info
         iterations = info.iter
-        if warm and info.status != _SOLVED:
+        timed_out = False
+        if warm and info.status != _SOLVED and iterations < self.max_iter:
             # a warm start can mislead ProxQP at degenerate vertices (e.g. a zero leg force held
-            # by friction and unilaterality at once: false PRIMAL_INFEASIBLE); retry cold once
-            self._cold_solve(qp)
-            results = qp.results
-            info = results.info
-            iterations += info.iter
+            # by friction and unilaterality at once: false PRIMAL_INFEASIBLE); retry cold once,
+            # with the iterations and the time that are left
+            if time.perf_counter() - started > self.time_limit:
+                timed_out = True
+                self.n_timeouts += 1
+            else:
+                self._limit(qp, self.max_iter - iterations)
+                self._cold_solve(qp)
+                results = qp.results
+                info = results.info
+                iterations += info.iter
         x = np.array(results.x)
         if info.status == _SOLVED and math.isfinite(x @ x):
             if self._cold:
                 self._cold.discard(key)
             return SolverOutput(x, np.array(results.z), True, "PROXQP_SOLVED", iterations)
         self._cold.add(key)  # a failed result is no warm start for the next tick
-        return SolverOutput(x, np.array(results.z), False, info.status.name, iterations)
+        status = "TIME_LIMIT" if timed_out else info.status.name
+        return SolverOutput(x, np.array(results.z), False, status, iterations, timed_out)
+
+    @staticmethod
+    def _limit(qp, budget: int) -> None:
+        """Let the next ProxQP solve run at most ``budget`` inner iterations."""
+        qp.settings.max_iter, qp.settings.max_iter_in = iteration_limits(budget)
 
     @staticmethod
     def _cold_solve(qp) -> None:

@@ -151,6 +151,7 @@ class FrameOrientationTask(Task):
         self.angular_velocity = np.zeros(3)
         self.angular_acceleration = np.zeros(3)
         self.yaw_weight = 1.0  # relative weight of the rotation about the world z axis
+        self.yaw_gains: tuple[float, float] | None = None  # (kp, kd) about z; None: kp, kd
 
     def set_reference(self, rotation: np.ndarray, angular_velocity: np.ndarray | None = None,
                       angular_acceleration: np.ndarray | None = None) -> None:
@@ -167,8 +168,11 @@ class FrameOrientationTask(Task):
         A = np.zeros((3, layout.n))
         A[:, layout.vdot] = state.frame_jacobian6(self.frame)[3:]
         omega = state.frame_twist(self.frame)[3:]
-        desired = (self.angular_acceleration + self.kp * self.error(state)
-                   + self.kd * (self.angular_velocity - omega))
+        error, rate = self.error(state), self.angular_velocity - omega
+        desired = self.angular_acceleration + self.kp * error + self.kd * rate
+        if self.yaw_gains is not None:  # the world z axis with its own gains
+            desired[2] = (self.angular_acceleration[2] + self.yaw_gains[0] * error[2]
+                          + self.yaw_gains[1] * rate[2])
         b = desired - state.frame_drift6(self.frame)[3:]
         if self.yaw_weight != 1.0:  # the world z row weighted apart
             root = np.sqrt(self.yaw_weight)
