@@ -95,9 +95,9 @@ class PointMassPipeline:
         the template put them)."""
         return None
 
-    def track(self, meas: Measurement, out: TemplateOutput, com_pos, com_vel, joystick: Joystick,
-              yaw_rate: float) -> tuple[TickResult, np.ndarray]:
-        """The leg force for this tick, and where the feet are during it (2, 3) [m]."""
+    def track(self, t: float, meas: Measurement, out: TemplateOutput, com_pos, com_vel,
+              joystick: Joystick, yaw_rate: float) -> tuple[TickResult, np.ndarray]:
+        """The leg force for the tick at ``t`` [s], and where the feet are during it (2, 3)."""
         feet = out.foot_refs  # massless feet follow their references; the stance foot is held
         stance_foot = feet[out.stance_leg] if out.stance_leg >= 0 else None
         tracked = self.tracker.track(com_pos, com_vel, stance_foot, out.f_leg_des)
@@ -156,8 +156,9 @@ class MultibodyPipeline:
         """(2, 3) sole centres at the observed state [m]."""
         return self.wbc.foot_positions()
 
-    def track(self, meas: Measurement, out: TemplateOutput, com_pos, com_vel, joystick: Joystick,
-              yaw_rate: float) -> tuple[TickResult, np.ndarray]:
+    def track(self, t: float, meas: Measurement, out: TemplateOutput, com_pos, com_vel,
+              joystick: Joystick, yaw_rate: float) -> tuple[TickResult, np.ndarray]:
+        """The joint torques for the tick at ``t`` [s], and the sole centres (2, 3) [m]."""
         from .tracking import active_bits
         from .wbc.multibody import FootCommand, SwingReference
 
@@ -174,7 +175,12 @@ class MultibodyPipeline:
         swing = {leg: SwingReference(out.foot_refs[leg], out.foot_vel[leg], out.foot_acc[leg])
                  for leg in (0, 1) if leg not in contacts}
         age = out.t_stance - self._touch_time
-        command = FootCommand(contacts, out.f_com_des, age, swing, joystick.yaw, yaw_rate)
+        # a swing foot lands turned to the heading of the middle of its stance: in a turn the
+        # torso, held by the planted foot, then lags the joystick by no more than it leads
+        first = out.preview[0]
+        ahead = max(first.t_start - t, 0.0) + 0.5 * first.stance_time
+        command = FootCommand(contacts, out.f_com_des, age, swing, joystick.yaw, yaw_rate,
+                              swing_heading=joystick.yaw + yaw_rate * ahead)
         result = self.wbc.solve(command)
         # the QP meets the limits to its tolerance; the actuators never exceed them
         tau = np.clip(result.tau, -self._limits, self._limits)

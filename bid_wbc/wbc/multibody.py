@@ -68,7 +68,8 @@ class FootCommand:
         f_com_des: (3,) desired net force on the CoM, F_CoM,des = F_leg,des + m g [N] (28).
         contact_age: (2,) time since each foot's contact began [s] (drives the force ramp).
         swing: {leg: SwingReference} for the feet in swing.
-        heading: desired torso and foot yaw [rad]; ``yaw_rate`` [rad/s] fed forward.
+        heading: desired torso yaw [rad]; ``yaw_rate`` [rad/s] fed forward.
+        swing_heading: yaw the swing feet land with [rad] (None: ``heading``).
     """
 
     stance_legs: tuple[int, ...]
@@ -77,6 +78,7 @@ class FootCommand:
     swing: dict
     heading: float = 0.0
     yaw_rate: float = 0.0
+    swing_heading: float | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -220,6 +222,8 @@ class MultibodyController:
             foot.set_ramp(ramp)
             contacts.append(foot)
         heading = _yaw_rotation(command.heading)
+        swing_rotation = heading if command.swing_heading is None else \
+            _yaw_rotation(command.swing_heading)
         yaw_rate = np.array([0.0, 0.0, command.yaw_rate])
         tasks: list[Task] = [self.regularisation]
         torso = self.torso
@@ -261,7 +265,7 @@ class MultibodyController:
                 flat = self.swing_orientation[leg]
                 flat.weight = w_swing
                 flat.yaw_weight = s.weight("swing_yaw_weight", phase)
-                flat.set_reference(heading, yaw_rate)
+                flat.set_reference(swing_rotation, yaw_rate)
                 tasks.append(flat)
         self.posture.weight = s.weight("w_posture", phase)
         if self.posture.weight > 0:

@@ -1,0 +1,83 @@
+"""The BID template runs the 50 kg URDF biped in MuJoCo (controllers/biped3d.toml, 1 kHz):
+steady running at 1 and 2 m/s, turning, pushes, the default scenario.  Every number comes from
+the log's raw fields (see tests/mb_measure.py), not from the controller's own bookkeeping."""
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+
+from bid_wbc.run import RunOptions, simulate
+from bid_wbc.scenario import JoystickSchedule, Scenario
+from bid_wbc.sim import ForceWindow
+
+import mb_measure as mb
+
+
+@functools.lru_cache(maxsize=None)
+def run(vx: float, duration: float, yaw_rate: float = 0.0, push: tuple | None = None):
+    """From a drop at rest, the joystick ramps to (vx, yaw_rate) over 2 s, then holds."""
+    keyframes = np.array([[0.0, 0.0, 0.0, 0.0], [2.0, vx, 0.0, yaw_rate],
+                          [duration + 1.0, vx, 0.0, yaw_rate]])
+    pushes = (ForceWindow(*push),) if push else ()
+    scenario = Scenario(duration=duration, joystick=JoystickSchedule(keyframes), pushes=pushes,
+                        name="run")
+    result = simulate("biped3d", scenario, RunOptions(robot="biped3d"))
+    assert result.summary["status"] == "ok", result.summary["reason"]
+    return result.log
+
+
+# (speed [m/s], touch-down error mean, slip, heading per tick) from the acceptance list
+STEADY = [(1.0, 0.03, 0.010, 0.15), (2.0, 0.05, 0.015, 0.30)]
+
+
+@pytest.mark.parametrize("speed, td_mean, slip, heading", STEADY)
+def test_steady_running(speed, td_mean, slip, heading):
+    log = run(speed, 20.0)
+    steps = mb.stances(log)
+    assert len(steps) >= 40
+    legs = [int(log["stance_leg"][a]) for a, _ in steps]
+    assert all(x != y for x, y in zip(legs, legs[1:])), "legs must alternate"
+    assert abs(mb.mean_speed_last(log, 10.0) - speed) <= 0.1 * speed
+    _, com_error, foot_error = mb.touchdown_errors(log)
+    assert com_error.mean() < td_mean and com_error.max() < 0.10
+    assert foot_error.max() < 0.02
+    assert max(mb.slips(log, skip=2)) < slip
+    after = log["t"] >= 2.0
+    assert mb.tilt_deg(log)[after].max() < 10.0
+    assert np.abs(mb.heading_error(log)[after]).max() < heading
+    assert mb.stride_heading_errors(log).max() < 0.05
+    mb.assert_no_fallback_and_torques_within_limits(log, "biped3d")
+
+
+@pytest.mark.parametrize("speed", [1.0, 2.0])
+def test_measured_com_force_tracks_the_template(speed):
+    """MuJoCo's ground force on the robot is the template's F_leg,des (28) in stance: within
+    10 % RMS of its peak."""
+    assert np.median(mb.force_tracking(run(speed, 20.0))) < 0.10
+
+
+def test_turning():
+    log = run(1.5, 12.0, yaw_rate=0.5)
+    assert len(mb.stances(log)) >= 20
+    assert mb.stride_heading_errors(log, after=2.0).max() < 0.10
+    mb.assert_no_fallback_and_torques_within_limits(log, "biped3d")
+
+
+PUSHES = [(1.0, (0.0, 50.0, 0.0), 0.3), (2.0, (0.0, 50.0, 0.0), 0.3), (1.0, (100.0, 0.0, 0.0), 0.2)]
+
+
+@pytest.mark.parametrize("speed, force, duration", PUSHES)
+def test_pushes_are_rejected(speed, force, duration):
+    start = 5.0
+    log = run(speed, 10.0, push=(force, start, start + duration))
+    times, com_error, _ = mb.touchdown_errors(log)
+    recovered = times > start + duration + 3.0
+    assert recovered.any() and np.all(com_error[recovered] < 0.03)
+    mb.assert_no_fallback_and_torques_within_limits(log, "biped3d")
+
+
+def test_default_scenario_runs_on_the_biped():
+    result = simulate("biped3d", "default", RunOptions(robot="biped3d"))
+    assert result.summary["status"] == "ok", result.summary["reason"]
