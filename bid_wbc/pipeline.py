@@ -193,7 +193,9 @@ class MultibodyPipeline:
         return meas_after.foot_force.sum(axis=0)
 
     def fall_reason(self, meas: Measurement) -> str | None:
-        """A torso tilted more than 60 degrees has fallen."""
+        """A torso tilted more than 60 degrees has fallen; so has a simulation that diverged."""
+        if self.plant.diverged is not None:
+            return self.plant.diverged
         rotation = self.wbc.torso_rotation()
         tilt = math.acos(min(1.0, max(-1.0, rotation[2, 2])))
         if tilt > MAX_TILT:

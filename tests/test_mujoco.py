@@ -368,3 +368,20 @@ def test_package_mesh_paths_are_resolved_and_visual_meshes_add_no_mass(tmp_path)
     assert model.body_mass.sum() == pytest.approx(robot.mass, rel=1e-12)
     shank = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "left_shank")
     assert model.body_mass[shank] == pytest.approx(1.5)
+
+
+def test_a_diverging_simulation_ends_the_run_with_a_reason(tmp_path, monkeypatch):
+    """MuJoCo resets its state after a non-finite acceleration (and writes MUJOCO_LOG.TXT into
+    the working directory); the loop must end the run as fallen instead of going on."""
+    from bid_wbc.run import RunOptions, simulate
+    from bid_wbc.scenario import JoystickSchedule, Scenario
+    from bid_wbc.sim import ForceWindow
+
+    monkeypatch.chdir(tmp_path)
+    scenario = Scenario(duration=0.2, joystick=JoystickSchedule.constant(0.0, 0.0, 0.0),
+                        pushes=(ForceWindow((1e30, 0.0, 0.0), 0.05, 0.1),), name="blow")
+    result = simulate("biped3d", scenario, RunOptions(robot="biped3d"))
+    assert result.summary["status"] == "fell"
+    assert "diverged" in result.summary["reason"] or "non-finite" in result.summary["reason"]
+    assert result.summary["ticks"] <= 52
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()

@@ -20,6 +20,18 @@ from ..robot import RobotModel
 from .mujoco_model import StateMap, build_mujoco_model
 from .plant import Measurement
 
+_BAD_QACC = int(mujoco.mjtWarning.mjWARN_BADQACC)
+_last_warning: list[str] = []
+
+
+def _keep_warning(message: str) -> None:
+    """MuJoCo's warnings go here instead of into a MUJOCO_LOG.TXT in the working directory."""
+    _last_warning[:] = [message.strip()]
+
+
+if mujoco.get_mju_user_warning() is None:
+    mujoco.set_mju_user_warning(_keep_warning)
+
 
 class MujocoPlant:
     """MuJoCo simulation of ``robot`` stepped once per control period ``dt`` [s].
@@ -42,6 +54,7 @@ class MujocoPlant:
         self.dt = float(dt)
         self.model, self.substeps = build_mujoco_model(robot, dt)
         self.data = mujoco.MjData(self.model)
+        self.diverged: str | None = None  # why MuJoCo's integration failed, once it has
         self.state_map = StateMap(robot, self.model)
         model = self.model
         self._root_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, robot.root_link)
@@ -97,11 +110,16 @@ class MujocoPlant:
         np.clip(command, self._ctrl_low, self._ctrl_high, out=self._ctrl)
         self._xfrc[0:3] = f_ext
         self._force_sum[:] = 0.0
+        bad = self.data.warning[_BAD_QACC].number
         for _ in range(self.substeps):
             mujoco.mj_step(self.model, self.data)
             self._contact[:] = False
             self._accumulate_contacts()
         np.multiply(self._force_sum, 1.0 / self.substeps, out=self._force)
+        if self.data.warning[_BAD_QACC].number != bad and self.diverged is None:
+            # MuJoCo resets the state after a non-finite acceleration: that is no motion
+            self.diverged = (f"MuJoCo's integration diverged at t = {self.data.time:.3f} s "
+                             f"({_last_warning[0] if _last_warning else 'bad acceleration'})")
 
     # ------------------------------------------------------------------ contacts
     def _accumulate_contacts(self) -> None:
