@@ -55,9 +55,14 @@ def _pyramid_rows(mu: float) -> np.ndarray:
 
 
 class Contact:
-    """Base class of a contact: one 3D force and the rows it adds to the QP."""
+    """Base class of a contact: one 3D force and the rows it adds to the QP.
+
+    ``constant_inequalities``: the inequality matrix ``in_force`` never changes (its bounds may),
+    so the QP builder writes it once.
+    """
 
     name = "contact"
+    constant_inequalities = False
 
     def compute(self, state: WbcState, layout: VariableLayout) -> ContactRows:
         """Rows of this tick (reads ``state``; does not run Pinocchio)."""
@@ -200,12 +205,15 @@ class FootContact(Contact):
     The foot does not move: with a flat foot (``k >= 3``) the 6D acceleration of ``frame`` is
     ``-damping * twist`` (linear rows first, world-aligned); with one point only its linear
     acceleration is constrained (a point foot can roll).  The damping [1/s] drains the drift of
-    a foot that the simulator lets slide a little.
+    a foot that the simulator lets slide a little.  Its inequality rows are constant (flat
+    ground): only the force limit's bound changes.
 
     With ``offsets`` (k, 3), the points' positions in ``frame`` [m], a flat foot's point
     Jacobians come from the frame's 6D Jacobian (``J_i = J_lin - [R o_i]x J_ang``) instead of
     one Pinocchio frame each.
     """
+
+    constant_inequalities = True
 
     def __init__(self, name: str, frame: str, points: tuple[str, ...], mu: float,
                  max_force: float, damping: float = 0.0, offsets: np.ndarray | None = None):

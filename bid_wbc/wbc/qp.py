@@ -128,6 +128,7 @@ class QpBuilder:
         self.eq_labels = tuple(eq_labels)
         self.in_groups = tuple(in_groups)
         self._constant_key: tuple | None = None
+        self._built = False  # constant inequality rows of contacts are written once
         self._H_const = np.zeros((n, n))
         self._g_const = np.zeros(n)
         self.problem = QpProblem(self.H, self.g, self.A, self.b, self.C, self.l, self.u, layout,
@@ -180,7 +181,8 @@ class QpBuilder:
             self.b[eq_row:eq_row + k] = rows.eq_rhs * (1.0 / rows.eq_unit)
             eq_row += k
             m = len(rows.in_lower)
-            self.C[in_row:in_row + m, cols] = rows.in_force
+            if not (contact.constant_inequalities and self._built):
+                self.C[in_row:in_row + m, cols] = rows.in_force
             self.l[in_row:in_row + m] = rows.in_lower * (1.0 / force_scale)
             self.u[in_row:in_row + m] = rows.in_upper * (1.0 / force_scale)
             in_row += m
@@ -197,6 +199,7 @@ class QpBuilder:
             self.u[self._torque_rows] = (self._limits - h) * (1.0 / torque_scale)
             self.l[self._torque_rows] = (-self._limits - h) * (1.0 / torque_scale)
         self._nonlinear = state.nonlinear
+        self._built = True
         return self.problem
 
     def torques(self, x_phys: np.ndarray) -> np.ndarray:
