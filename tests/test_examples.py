@@ -51,3 +51,9 @@ def test_biped3d_alternate_example_alternates_legs(capsys, monkeypatch):
     assert out.startswith("ok: ") and "single-leg stances" in out
     legs = next(line for line in out.splitlines() if line.startswith("stance legs:")).split()[-1]
     assert len(legs) >= 3 and legs.startswith("LRL")
+
+
+def test_biped3d_run_example_reports_the_run(capsys, monkeypatch):
+    assert run_example("biped3d_run.py", ["--duration", "2.0"], monkeypatch) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("ok") and "stances; touch-down error" in out
