@@ -1,18 +1,27 @@
 """The ``bid-wbc`` command line: ``run``, ``view``, ``bench`` and ``reproduce``.
 
-User errors (bad options, bad files, bad values) print one line ``bid-wbc: error: ...`` and
-exit with status 2; a run whose robot falls exits with status 1 after its summary.
+The contract (README "Command line"): every option is checked, and every output path created
+or refused, before any simulation starts; a user error prints one line
+``bid-wbc: error: <field> = <value>: <what is allowed>`` on stderr and exits 2 with nothing
+written; a run ends with its summary and exits 0 (ok) or 1 (the robot fell); Ctrl-C exits 130
+and removes what the command had begun to write.  Outputs appear whole or not at all.
 """
 from __future__ import annotations
 
 import argparse
 import json
 import math
+import re
 import sys
 import time
 from pathlib import Path
 
+from . import __version__
 from .errors import BidError
+
+EXIT_OK, EXIT_FELL, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_CODES = ("exit status: 0 ok; 1 the robot fell (after its summary); 2 user error (one line "
+              "naming the field; nothing ran, nothing written); 130 interrupted (Ctrl-C)")
 
 
 class UsageError(Exception):
@@ -24,16 +33,19 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
-def _floats(text: str, count: int, option: str) -> list[float]:
+# --------------------------------------------------------------------------- option values
+def _floats(text: str, count: int, option: str, shown: str | None = None) -> list[float]:
+    """``count`` comma-separated finite numbers; errors echo ``shown`` (default ``text``)."""
+    shown = text if shown is None else shown
     parts = text.split(",")
-    if len(parts) != count:
-        raise UsageError(f"{option} = {text!r}: expected {count} comma-separated numbers")
     try:
         values = [float(p) for p in parts]
     except ValueError:
-        raise UsageError(f"{option} = {text!r}: expected {count} comma-separated numbers") from None
+        values = []
+    if len(values) != count:
+        raise UsageError(f"{option} = {shown!r}: expected {count} comma-separated numbers")
     if not all(math.isfinite(v) for v in values):
-        raise UsageError(f"{option} = {text!r}: values must be finite")
+        raise UsageError(f"{option} = {shown!r}: values must be finite")
     return values
 
 
@@ -44,15 +56,18 @@ def parse_push(text: str):
     if "@" not in text or ":" not in text.split("@", 1)[1]:
         raise UsageError(f"--push = {text!r}: expected FX,FY,FZ@T0:T1 (newtons, seconds)")
     force_text, window = text.split("@", 1)
-    force = _floats(force_text, 3, "--push force")
-    start, end = _floats(window.replace(":", ","), 2, "--push window")
+    force = _floats(force_text, 3, "--push", text)
+    if window.count(":") != 1:
+        raise UsageError(f"--push = {text!r}: expected FX,FY,FZ@T0:T1 (newtons, seconds)")
+    start, end = _floats(window.replace(":", ","), 2, "--push", text)
     if start < 0 or end <= start:
         raise UsageError(f"--push = {text!r}: window needs 0 <= T0 < T1")
     return ForceWindow(tuple(force), start, end)
 
 
-def _number(option: str, positive: bool = False):
-    """argparse type: a finite float (and > 0 when ``positive``), errors naming the option."""
+def _number(option: str, positive: bool = False, limit: float | None = None):
+    """argparse type: a finite float (> 0 when ``positive``, |x| <= ``limit``), errors naming
+    the option and echoing what was typed."""
     def convert(text: str) -> float:
         try:
             value = float(text)
@@ -61,25 +76,106 @@ def _number(option: str, positive: bool = False):
         if not math.isfinite(value) or (positive and not value > 0):
             raise UsageError(f"{option} = {text!r}: must be a finite number"
                              + (" > 0" if positive else ""))
+        if limit is not None and abs(value) > limit:
+            raise UsageError(f"{option} = {text!r}: must be within [-{limit:g}, {limit:g}]")
         return value
     return convert
 
 
+def _count(option: str):
+    """argparse type: an integer >= 1."""
+    def convert(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise UsageError(f"{option} = {text!r}: expected an integer") from None
+        if value < 1:
+            raise UsageError(f"{option} = {text!r}: must be >= 1")
+        return value
+    return convert
+
+
+_NEGATIVE_VALUE = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
+
+
+def _value_options(parser: argparse.ArgumentParser) -> set[str]:
+    """Option strings (of the parser and its sub-commands) that take a value."""
+    options: set[str] = set()
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                options |= _value_options(sub)
+        elif action.option_strings and action.nargs != 0:
+            options.update(action.option_strings)
+    return options
+
+
+def join_negative_values(argv: list[str], parser: argparse.ArgumentParser) -> list[str]:
+    """``--speed -1,0`` -> ``--speed=-1,0``: argparse takes a value starting with "-" (other
+    than a plain number) for an option; a value-taking option followed by a negative number is
+    joined with "=" first."""
+    options = _value_options(parser)
+    joined: list[str] = []
+    i = 0
+    while i < len(argv):
+        token = argv[i]
+        if token in options and i + 1 < len(argv) and _NEGATIVE_VALUE.match(argv[i + 1]):
+            joined.append(f"{token}={argv[i + 1]}")
+            i += 2
+        else:
+            joined.append(token)
+            i += 1
+    return joined
+
+
+# --------------------------------------------------------------------------- the parser
+def _names(kind: str) -> str:
+    """The shipped names of ``kind`` (robots, controllers, scenarios), comma-separated."""
+    from .resources import data_dir
+
+    try:
+        folder = data_dir(kind)
+    except (OSError, ValueError):
+        return "none found"
+    if kind == "robots":
+        return ", ".join(sorted(p.parent.name for p in folder.glob("*/robot.toml")))
+    return ", ".join(sorted(p.stem for p in folder.glob("*.toml")))
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="bid-wbc", description="BID running: template + whole-body QP + simulation")
+    """The ``bid-wbc`` argument parser (errors raise :class:`UsageError`)."""
+    from .scenario import MAX_SPEED, MAX_YAW_RATE
+    from .validation import MAX_TICKS
+
+    formatter = argparse.RawDescriptionHelpFormatter
+    parser = _Parser(prog="bid-wbc", description="BID running: template + whole-body QP + "
+                     "simulation", epilog=EXIT_CODES, formatter_class=formatter)
+    parser.add_argument("--version", action="version", version=f"bid-wbc {__version__}")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
 
-    run = sub.add_parser("run", help="run the closed loop and print a summary")
+    run = sub.add_parser(
+        "run", help="run the closed loop and print a summary", formatter_class=formatter,
+        epilog=f"controllers: {_names('controllers')}\nscenarios: {_names('scenarios')}\n"
+               f"robots: {_names('robots')}\n(or a path to a TOML file / robot folder)\n\n"
+               "Negative values work as typed: --speed -1,0, --push -1000,0,0@2.5:2.7.\n"
+               "--speed / --yaw-rate with --scenario replace only those joystick columns; "
+               "without --scenario they\nrun the 'constant' scenario (that command for the "
+               f"default 12 s, no push).\n\n{EXIT_CODES}")
     run.add_argument("--controller", default=None,
                      help="controller name or TOML path [the one named after --robot if "
                           "shipped (biped3d), else paper]")
     run.add_argument("--scenario", help="scenario name or TOML path [default]")
-    run.add_argument("--duration", type=_number("--duration", positive=True), help="override the duration [s]")
-    run.add_argument("--dt", type=_number("--dt", positive=True), help="control period [s] (default 0.001)")
-    run.add_argument("--speed", help="constant joystick velocity VX,VY [m/s], heading frame")
-    run.add_argument("--yaw-rate", type=_number("--yaw-rate"), help="constant yaw rate [rad/s]")
+    run.add_argument("--duration", type=_number("--duration", positive=True),
+                     help="override the duration [s]")
+    run.add_argument("--dt", type=_number("--dt", positive=True),
+                     help="control period [s] (default 0.001; 1e-6 to 0.02)")
+    run.add_argument("--speed", metavar="VX,VY",
+                     help=f"constant joystick velocity [m/s], heading frame, |v| <= {MAX_SPEED:g}")
+    run.add_argument("--yaw-rate", type=_number("--yaw-rate", limit=MAX_YAW_RATE),
+                     help=f"constant yaw rate [rad/s], |yaw rate| <= {MAX_YAW_RATE:g}")
     run.add_argument("--push", action="append", default=[], metavar="FX,FY,FZ@T0:T1",
-                     help="constant force [N] from T0 to T1 [s]; repeatable")
+                     help="constant force [N] from T0 to T1 [s], added to the scenario's; "
+                          "repeatable")
     run.add_argument("--no-projection", action="store_true",
                      help="apply the template's leg force directly (no (29), no QP)")
     run.add_argument("--no-qp", action="store_true", help="use the projection (29) instead of the QP")
@@ -93,50 +189,84 @@ def build_parser() -> argparse.ArgumentParser:
                      help="end the run when the QP fails instead of applying its fallback")
     run.add_argument("--max-leg-length", type=_number("--max-leg-length", positive=True),
                      help="simulator leg-length limit [m] (default: none)")
-    run.add_argument("--out", help="write DIR/log.npz and DIR/summary.json")
+    run.add_argument("--max-ticks", type=_count("--max-ticks"),
+                     help=f"largest run accepted, duration / dt ticks [{MAX_TICKS:,}]")
+    run.add_argument("--out", metavar="DIR",
+                     help="write DIR/log.npz and DIR/summary.json (DIR is created)")
     run.add_argument("--view", action="store_true", help="stream the run into Meshcat in real time")
-    run.add_argument("--html", help="write a self-contained HTML animation of the run")
+    run.add_argument("--html", metavar="FILE",
+                     help="write a self-contained HTML animation of the run (in an existing folder)")
     run.add_argument("--json", action="store_true", help="print the summary as JSON")
 
-    view = sub.add_parser("view", help="replay a saved log in Meshcat")
+    view = sub.add_parser(
+        "view", help="replay a saved log in Meshcat (serves until Ctrl-C), or write it as HTML",
+        description="Replay a saved log in Meshcat: prints the URL, waits for a browser, replays, "
+                    "and keeps serving until Ctrl-C (or writes --html FILE and exits).",
+        epilog=EXIT_CODES, formatter_class=formatter)
     view.add_argument("log", help="path to log.npz")
-    view.add_argument("--html", help="write a self-contained HTML animation instead of serving")
+    view.add_argument("--html", metavar="FILE",
+                      help="write a self-contained HTML animation instead of serving")
     view.add_argument("--mass", type=_number("--mass", positive=True),
                       help="robot mass for force-arrow scaling [kg] (default: the multibody "
                            "robot's mass, 50 for the point mass)")
     view.add_argument("--robot", help="robot name or robot.toml path drawn from the log's q "
                                       "(default: the log's robot entry)")
 
-    bench = sub.add_parser("bench", help="measure planner, QP and loop speed")
+    bench = sub.add_parser("bench", help="measure planner, QP and loop speed", epilog=EXIT_CODES)
     bench.add_argument("--json", action="store_true", help="print the results as JSON")
     bench.add_argument("--quick", action="store_true", help="fewer samples (for tests)")
 
-    rep = sub.add_parser("reproduce", help="regenerate the paper's figures and table")
+    rep = sub.add_parser("reproduce", help="regenerate the paper's figures and table",
+                         epilog=EXIT_CODES)
     rep.add_argument("--out", required=True, help="output folder")
     rep.add_argument("--quick", action="store_true", help="short runs, coarse bisection")
-    rep.add_argument("--docs", help="also rewrite DOCS/reproduction.md and DOCS/img/repro/")
+    rep.add_argument("--docs", help="also rewrite DOCS/reproduction.md and DOCS/img/repro/ "
+                                    "(with --multibody: DOCS/multibody.md, DOCS/img/multibody/)")
+    rep.add_argument("--multibody", action="store_true",
+                     help="the point-mass template against biped3d in MuJoCo on the same "
+                          "scenarios: multibody.md, multibody.json and figures")
     return parser
 
 
+# --------------------------------------------------------------------------- run
 def _scenario_from_args(args):
-    from .scenario import JoystickSchedule, load_scenario
+    """The scenario with the command line's overrides, and those overrides (for the summary).
+
+    ``--speed`` / ``--yaw-rate`` replace only their columns of a ``--scenario``'s joystick
+    schedule; without ``--scenario`` they select the "constant" scenario (that command for the
+    default duration, no push).  ``--push`` windows are added to the scenario's.
+    """
+    from .scenario import MAX_SPEED, JoystickSchedule, check_push_windows, load_scenario
 
     scenario = load_scenario(args.scenario or "default")
-    changes = {}
-    if args.speed is not None or args.yaw_rate is not None:
-        vx, vy = _floats(args.speed, 2, "--speed") if args.speed is not None else (0.0, 0.0)
-        changes["joystick"] = JoystickSchedule.constant(vx, vy, args.yaw_rate or 0.0)
+    overrides: dict = {}
+    changes: dict = {}
+    speed = None
+    if args.speed is not None:
+        speed = _floats(args.speed, 2, "--speed")
+        if any(abs(v) > MAX_SPEED for v in speed):
+            raise UsageError(f"--speed = {args.speed!r}: |vx|, |vy| must be <= {MAX_SPEED:g} m/s")
+        overrides["speed"] = speed
+    if args.yaw_rate is not None:
+        overrides["yaw_rate"] = args.yaw_rate
+    if speed is not None or args.yaw_rate is not None:
         if args.scenario is None:
-            changes["pushes"] = ()
-            changes["name"] = "constant"
-    if args.duration is not None:
-        changes["duration"] = args.duration
-    if args.dt is not None:
-        changes["dt"] = args.dt
+            vx, vy = speed or (0.0, 0.0)
+            changes.update(joystick=JoystickSchedule.constant(vx, vy, args.yaw_rate or 0.0),
+                           pushes=(), name="constant")
+        else:
+            changes["joystick"] = scenario.joystick.overridden(speed, args.yaw_rate)
+    for key in ("duration", "dt"):
+        if getattr(args, key) is not None:
+            changes[key] = overrides[key] = getattr(args, key)
     pushes = [parse_push(p) for p in args.push]
     if pushes:
         changes["pushes"] = tuple(changes.get("pushes", scenario.pushes)) + tuple(pushes)
-    return scenario.with_overrides(**changes) if changes else scenario
+        overrides["push"] = list(args.push)
+    if changes:
+        scenario = scenario.with_overrides(**changes)
+    check_push_windows(pushes, scenario.duration, "--push")
+    return scenario, overrides
 
 
 def _robot_mass(name_or_path) -> float | None:
@@ -149,13 +279,23 @@ def _robot_mass(name_or_path) -> float | None:
 
 class _LazyLiveView:
     """``--view``: starts Meshcat and the live view at the first tick, so that a run whose
-    setup fails (bad robot, mass mismatch, ...) starts no server and prints only its error."""
+    setup fails (bad robot, mass mismatch, ...) starts no server and prints only its error.
+    ``seconds`` is the wall-clock time spent in the viewer (waiting for a browser, real-time
+    pacing, drawing), which the printed compute rate leaves out."""
 
     def __init__(self, mass: float, dt: float, robot: str):
         self.mass, self.dt, self.robot = mass, dt, robot
         self._view = None
+        self.seconds = 0.0
 
     def on_tick(self, row: dict) -> None:
+        started = time.perf_counter()
+        try:
+            self._draw(row)
+        finally:
+            self.seconds += time.perf_counter() - started
+
+    def _draw(self, row: dict) -> None:
         if self._view is None:
             from .viz import LiveView, start_server
 
@@ -176,68 +316,146 @@ def _default_controller(args) -> str:
     from .resources import data_dir
 
     name = Path(str(args.robot)).name
-    if (data_dir("controllers") / f"{name}.toml").is_file():
-        return name
+    try:
+        if (data_dir("controllers") / f"{name}.toml").is_file():
+            return name
+    except (OSError, ValueError):
+        pass
     return "paper"
 
 
+def _plural(count: int, word: str) -> str:
+    """``1 step``, ``2 steps``."""
+    return f"{count} {word}" + ("" if count == 1 else "s")
+
+
+def _fmt(value, spec: str) -> str:
+    """``value`` formatted with ``spec``; "n/a" for None (a summary's non-finite number)."""
+    return "n/a" if value is None else format(value, spec)
+
+
+def _summary_json(summary: dict) -> str:
+    """The summary as strict JSON (no NaN or Infinity)."""
+    return json.dumps(summary, indent=2, allow_nan=False)
+
+
+def _fell_note(summary: dict) -> str | None:
+    """The HTML note of a fallen run ("fell: <reason>"), None for a run that ended ok."""
+    if summary.get("status") == "fell":
+        return f"fell: {summary.get('reason') or 'no reason recorded'}"
+    return None
+
+
+def _run_page(log: dict, mass: float, note: str | None) -> str:
+    """The HTML page of a run; a run that cannot be drawn (it diverged beyond the viewer's
+    extent) gets a page that says why, so that the run's own outcome stands."""
+    from .log import LogFormatError
+    from .viz import html_page
+    from .viz.recording import render_html
+
+    try:
+        return html_page(log, mass, note=note)
+    except LogFormatError as exc:
+        return render_html([], note=f"{note or 'ok'}; not drawn: {exc}")
+
+
 def cmd_run(args) -> int:
+    """``bid-wbc run``: check everything, run, then write the outputs whole."""
+    import numpy as np
+
     from .config import load_controller
     from .run import RunOptions, simulate
+    from .validation import MAX_TICKS, Outputs, check_run
 
     controller = load_controller(_default_controller(args))
-    scenario = _scenario_from_args(args)
+    scenario, overrides = _scenario_from_args(args)
     tracker = "direct" if args.no_projection else ("projection" if args.no_qp else "qp")
     options = RunOptions(tracker=tracker, robot=args.robot, max_leg_length=args.max_leg_length,
                          record_plan=bool(args.view or args.html), strict_qp=args.strict_qp,
-                         gait=args.gait)
-    on_tick = None
-    if args.view:
-        on_tick = _LazyLiveView(controller.template.mass, scenario.dt, args.robot).on_tick
-    started = time.perf_counter()
-    result = simulate(controller, scenario, options, on_tick=on_tick)
-    wall = time.perf_counter() - started
-    summary = result.summary
-    summary["wall_time_s"] = wall
-    multibody = "q" in result.log
-    if args.out:
-        result.save(args.out)
-    if args.html:
-        from .viz import write_html
-
-        mass = (_robot_mass(args.robot) if multibody else None) or controller.template.mass
-        write_html(result.log, args.html, mass=mass)
+                         gait=args.gait, max_ticks=args.max_ticks or MAX_TICKS)
+    check_run(controller, scenario, options)
+    outputs = Outputs(args.out, args.html)
+    try:
+        view = _LazyLiveView(controller.template.mass, scenario.dt, args.robot) \
+            if args.view else None
+        started = time.perf_counter()
+        result = simulate(controller, scenario, options,
+                          on_tick=view.on_tick if view is not None else None)
+        wall = time.perf_counter() - started
+        compute = wall - (view.seconds if view is not None else 0.0)
+        summary = result.summary
+        summary["wall_time_s"] = wall
+        summary["overrides"] = overrides
+        multibody = "q" in result.log
+        if args.out:
+            out = Path(args.out)
+            outputs.stage(out / "log.npz", lambda handle: np.savez_compressed(handle, **result.log))
+            text = _summary_json(summary) + "\n"
+            outputs.stage(out / "summary.json", lambda handle: handle.write(text.encode()))
+        if args.html:
+            mass = (_robot_mass(args.robot) if multibody else None) or controller.template.mass
+            page = _run_page(result.log, mass, _fell_note(summary))
+            outputs.stage(args.html, lambda handle: handle.write(page.encode("utf-8")))
+        outputs.commit()
+    except BaseException:
+        outputs.abort()
+        raise
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(_summary_json(summary))
     else:
-        gait = args.gait or controller.template.gait
-        how = f"{tracker} on {args.robot} in MuJoCo, {gait} gait" if multibody else tracker
-        print(f"{summary['status']}: {summary['scenario']} with {summary['controller']} "
-              f"({how}), {summary['duration']:.2f} s in {summary['ticks']} ticks, "
-              f"{summary['steps']} {'stances' if multibody else 'steps'}, "
-              f"mean speed {summary['mean_speed']:.2f} m/s, "
-              f"max {'ground' if multibody else 'leg'} force {summary['max_leg_force']:.0f} N"
-              + (f" -- {summary['reason']}" if summary["reason"] else ""))
-        rate = summary["ticks"] / wall if wall > 0 else 0.0
-        print(f"computed at {rate:,.0f} ticks/s"
-              + (f"; wrote {args.out}/log.npz and summary.json" if args.out else "")
-              + (f"; wrote {args.html}" if args.html else ""))
-    return 0 if summary["status"] == "ok" else 1
+        _print_summary(args, controller, summary, tracker, multibody, compute)
+    return EXIT_OK if summary["status"] == "ok" else EXIT_FELL
+
+
+def _print_summary(args, controller, summary: dict, tracker: str, multibody: bool,
+                   compute: float) -> None:
+    """The two summary lines of ``bid-wbc run`` (without ``--json``)."""
+    gait = args.gait or controller.template.gait
+    how = f"{tracker} on {args.robot} in MuJoCo, {gait} gait" if multibody else tracker
+    print(f"{summary['status']}: {summary['scenario']} with {summary['controller']} "
+          f"({how}), {summary['duration']:.2f} s in {_plural(summary['ticks'], 'tick')}, "
+          f"{_plural(summary['steps'], 'stance' if multibody else 'step')}, "
+          f"mean speed {_fmt(summary['mean_speed'], '.2f')} m/s, "
+          f"max {'ground' if multibody else 'leg'} force {_fmt(summary['max_leg_force'], '.0f')} N"
+          + (f" -- {summary['reason']}" if summary["reason"] else ""))
+    rate = summary["ticks"] / compute if compute > 0 else 0.0
+    print(f"computed at {rate:,.0f} ticks/s"
+          + (f"; wrote {args.out}/log.npz and summary.json" if args.out else "")
+          + (f"; wrote {args.html}" if args.html else ""))
+
+
+# --------------------------------------------------------------------------- view
+def _saved_note(log_path: Path) -> str | None:
+    """The fell note of the ``summary.json`` beside a log, if there is a readable one."""
+    try:
+        summary = json.loads((log_path.parent / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return _fell_note(summary) if isinstance(summary, dict) else None
 
 
 def cmd_view(args) -> int:
-    from .viz import load_log, replay, start_server, write_html
+    """``bid-wbc view``: validate the log, then write HTML or serve the replay until Ctrl-C."""
+    from .validation import Outputs
+    from .viz import html_page, load_log, replay, start_server
     from .viz.logio import check_log
 
+    outputs = Outputs(html=args.html) if args.html is not None else None
     field = "--robot" if args.robot is not None else None
-    log = load_log(Path(args.log), robot=args.robot, robot_field=field)  # keys, shapes, robot
+    log = load_log(Path(args.log), robot=args.robot, robot_field=field)  # archive, keys, values
     _, robot = check_log(log, args.robot, field)   # the multibody robot (None: point mass)
     mass = args.mass if args.mass is not None else (robot.mass if robot is not None else 50.0)
 
-    if args.html:
-        write_html(log, args.html, mass=mass, robot=robot)
+    if outputs is not None:
+        try:
+            page = html_page(log, mass, note=_saved_note(Path(args.log)), robot=robot)
+            outputs.stage(args.html, lambda handle: handle.write(page.encode("utf-8")))
+            outputs.commit()
+        except BaseException:
+            outputs.abort()
+            raise
         print(f"wrote {args.html}")
-        return 0
+        return EXIT_OK
     vis, url = start_server()
     print(f"Meshcat viewer: {url} (waiting for a browser; Ctrl-C ends)", flush=True)
     replay(log, vis, mass=mass, wait=True, robot=robot)
@@ -246,10 +464,11 @@ def cmd_view(args) -> int:
         while True:
             time.sleep(1.0)
     except KeyboardInterrupt:
-        return 0
+        return EXIT_OK
 
 
 def cmd_bench(args) -> int:
+    """``bid-wbc bench``."""
     from .bench import run_benchmarks
 
     results = run_benchmarks(quick=args.quick)
@@ -258,37 +477,56 @@ def cmd_bench(args) -> int:
     else:
         for key, value in results.items():
             print(f"{key:>24}: {value:,.1f}" if isinstance(value, float) else f"{key:>24}: {value}")
-    return 0
+    return EXIT_OK
 
 
 def cmd_reproduce(args) -> int:
+    """``bid-wbc reproduce``: output folders checked first."""
     from .reproduce import reproduce
+    from .validation import check_out_dir
 
+    check_out_dir(args.out, "--out")
+    if args.docs is not None:
+        check_out_dir(args.docs, "--docs")
+    if args.multibody:
+        from .reproduce.multibody import compare_multibody
+
+        compare_multibody(args.out, docs_dir=args.docs, quick=args.quick)
+        return EXIT_OK
     reproduce(args.out, quick=args.quick, docs_dir=args.docs)
-    return 0
+    return EXIT_OK
 
 
 COMMANDS = {"run": cmd_run, "view": cmd_view, "bench": cmd_bench, "reproduce": cmd_reproduce}
 
 
+def _error(message: str) -> None:
+    """Print ``bid-wbc: error: message`` as one line on stderr."""
+    text = " ".join(str(message).replace("\r", "\n").split("\n")).strip()
+    print(f"bid-wbc: error: {text}", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line; return the exit status (see :data:`EXIT_CODES`)."""
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
     try:
-        args = parser.parse_args(argv)
+        args = parser.parse_args(join_negative_values(argv, parser))
         if args.command is None:
-            parser.print_help()
-            return 2
+            raise UsageError(f"a command is required: {', '.join(COMMANDS)} (bid-wbc --help)")
         return COMMANDS[args.command](args)
+    except SystemExit as exc:  # --help, --version
+        return exc.code if isinstance(exc.code, int) else EXIT_OK
     except (UsageError, BidError) as exc:
-        print(f"bid-wbc: error: {exc}", file=sys.stderr)
-        return 2
-    except OSError as exc:  # e.g. --out or --html in a folder that cannot be written
+        _error(str(exc))
+        return EXIT_USAGE
+    except OSError as exc:  # e.g. a disk that fills up while writing
         where = f" ({exc.filename})" if exc.filename else ""
-        print(f"bid-wbc: error: {exc.strerror or exc}{where}", file=sys.stderr)
-        return 2
+        _error(f"{exc.strerror or exc}{where}")
+        return EXIT_USAGE
     except KeyboardInterrupt:
         print("bid-wbc: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -9,7 +9,7 @@ A controller file ``controllers/<name>.toml`` holds::
     apex_height = 1.1        # Delta z_apex,des [m] (15)
     touchdown_height = 1.0   # Delta z_TD,des [m] (7)
     stance_time = 0.15       # T_s [s]
-    sway_offset = 0.06       # Delta x_com,TD [m] (Sec. III-G)
+    sway_offset = 0.06       # Delta x_com,TD [m] (Sec. III-G), <= touchdown_height / 4
     apex_td_min = 0.05       # Delta_apex,TD,min [m] (7)
     cmp_nodes = 16           # Gauss-Legendre nodes of the focusing cost (21)-(27)
     swing_height = 0.15      # lift height of the swing-foot splines [m]
@@ -73,6 +73,11 @@ class TemplateParams:
                               f"= {self.apex_height - self.touchdown_height:g}", src)
         if self.sway_offset < 0:
             raise ConfigError("template.sway_offset", self.sway_offset, "must be >= 0", src)
+        if self.sway_offset > self.touchdown_height / 4:
+            raise ConfigError("template.sway_offset", self.sway_offset,
+                              f"must be <= touchdown_height / 4 = {self.touchdown_height / 4:g} m "
+                              "(the leg leans at most about 14 degrees sideways at touch-down)",
+                              src)
         if self.swing_height < 0:
             raise ConfigError("template.swing_height", self.swing_height, "must be >= 0", src)
         if not isinstance(self.cmp_nodes, int) or isinstance(self.cmp_nodes, bool) \
@@ -130,6 +135,9 @@ def template_from_table(table: dict, source: str | None = None) -> TemplateParam
     for key, bounds in _FLOAT_KEYS.items():
         values[key] = number(table, key, "template", source,
                              default=None if key in _REQUIRED else getattr(defaults, key), **bounds)
+    for key in ("first_stance_leg", "gait"):
+        if key in table and not isinstance(table[key], str):
+            raise ConfigError(f"template.{key}", table[key], "must be a string", source)
     nodes = table.get("cmp_nodes", defaults.cmp_nodes)
     if isinstance(nodes, bool) or not isinstance(nodes, int):
         raise ConfigError("template.cmp_nodes", nodes, "must be an integer from 6 to 200", source)

@@ -23,13 +23,21 @@ class ConfigError(BidError, ValueError):
         self.allowed = allowed
         self.source = source
         where = f" in {source}" if source else ""
-        super().__init__(f"{field} = {value!r}{where}: {allowed}")
+        super().__init__(f"{field} = {short_repr(value)}{where}: {allowed}")
+
+
+def short_repr(value: object, limit: int = 160) -> str:
+    """``repr(value)`` cut to about ``limit`` characters (a whole TOML table typed by mistake
+    stays one readable line)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + " ..."
 
 
 class NoPlanError(BidError, RuntimeError):
     """The template cannot plan a stance from this state (e.g. the apex height is unreachable).
 
-    Raised instead of returning NaN (DESIGN pitfall 3).  ``state`` holds what the planner saw.
+    Raised instead of returning NaN, which would otherwise spread silently through the loop.
+    ``state`` holds what the planner saw.
     """
 
     def __init__(self, reason: str, state: dict | None = None):

@@ -34,9 +34,10 @@ one Pinocchio frame per contact point (``<foot frame>_c<i>``).
 The loader checks every key, every frame and joint name (the error lists the names that exist),
 the URDF itself before Pinocchio reads it (XML syntax, links and joints, an ``<inertial>`` with
 mass > 0 on every moving link, no collision geometry on massless fixed links, mesh files that
-exist), and that the mass matrix is finite and regular at the neutral configuration (a massless
-robot or a free-flyer carrying a point mass without rotational inertia makes M singular, and
-Pinocchio's dynamics then return NaN silently: DESIGN pitfall 9).
+exist, a finite mass >= 0 on every ``<inertial>``), and that the mass matrix is finite and
+regular at the neutral configuration: a massless robot, or a free-flyer carrying a point mass
+without rotational inertia, makes M singular, and Pinocchio's forward dynamics then return NaN
+without an error.
 """
 from __future__ import annotations
 
@@ -505,6 +506,10 @@ def inspect_urdf(urdf_path: Path, urdf_name: str | None = None, source: str | No
                 raise ConfigError("urdf", urdf_name, f"link {name!r}: mesh file {filename!r} not "
                                   f"found (relative to {Path(urdf_path).parent})", source)
             meshes.append(path)
+        if mass is not None and not (math.isfinite(mass) and mass >= 0):
+            shown = mass_element.get("value") if mass_element is not None else None
+            raise ConfigError("urdf", urdf_name, f"link {name!r}: <mass value={shown!r}> must be "
+                              "a finite number >= 0 [kg]", source)
         links[name] = UrdfLink(name, mass, tuple(spheres), len(collisions))
     if not links:
         raise ConfigError("urdf", urdf_name, "not a valid URDF (no <link>)", source)
@@ -738,7 +743,8 @@ def _torque_limits(model: pin.Model, root_nv: int, actuated: tuple[str, ...], ta
 
 
 def _check_mass_matrix(model: pin.Model, urdf_name: str, source: str) -> tuple[float, np.ndarray]:
-    """Total mass and neutral CoM; raise if M(q0) is not finite or not regular (pitfall 9)."""
+    """Total mass and neutral CoM; raise if M(q0) is not finite or not regular (Pinocchio's
+    dynamics would return NaN without an error)."""
     data = model.createData()
     q0 = pin.neutral(model)
     mass_matrix = pin.crba(model, data, q0)
@@ -754,7 +760,7 @@ def _check_mass_matrix(model: pin.Model, urdf_name: str, source: str) -> tuple[f
                 "urdf", urdf_name,
                 f"mass matrix is singular at the neutral configuration (smallest eigenvalue "
                 f"{eigenvalues[0]:.3g}): give every moving link a <inertial> with mass > 0 and, "
-                "under a rotating joint, a regular rotational inertia (DESIGN pitfall 9)", source)
+                "under a rotating joint, a regular rotational inertia", source)
     if not total_mass > 0:
         raise ConfigError("urdf", urdf_name, "total mass must be > 0", source)
     com = np.array(pin.centerOfMass(model, data, q0))

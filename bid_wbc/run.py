@@ -21,6 +21,7 @@ from .scenario import Scenario, load_scenario
 from .pipeline import MultibodyPipeline, PointMassPipeline
 from .sim import ForceSchedule
 from .template import BidPlanner, Joystick, planned_path
+from .validation import MAX_TICKS, check_max_ticks, check_run
 
 TRACKERS = ("qp", "projection", "direct")
 PLAN_POINTS_PER_SEGMENT = 8
@@ -35,7 +36,8 @@ class RunOptions:
     ``max_leg_length`` [m]: optional leg-length limit of the point mass (None: unlimited, as in
     the paper); ``record_plan``: log the planned CoM path (``com_plan``) for viewers;
     ``strict_qp``: raise instead of using the QP fallback; ``gait``: overrides the
-    controller's ``template.gait`` ("alternating" or "two_feet").
+    controller's ``template.gait`` ("alternating" or "two_feet"); ``max_ticks``: the largest
+    run accepted, round(duration / dt) ticks (:data:`bid_wbc.validation.MAX_TICKS`).
     """
 
     tracker: str = "qp"
@@ -44,8 +46,10 @@ class RunOptions:
     record_plan: bool = False
     strict_qp: bool = False
     gait: str | None = None
+    max_ticks: int = MAX_TICKS
 
     def __post_init__(self) -> None:
+        check_max_ticks(self.max_ticks)
         if self.tracker not in TRACKERS:
             raise ConfigError("tracker", self.tracker, f"one of {', '.join(TRACKERS)}")
         if self.gait is not None and self.gait not in GAITS:
@@ -72,7 +76,8 @@ class RunResult:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         save_log(self.log, out / "log.npz")
-        (out / "summary.json").write_text(json.dumps(self.summary, indent=2) + "\n")
+        (out / "summary.json").write_text(json.dumps(self.summary, indent=2, allow_nan=False)
+                                          + "\n")
         return out
 
 
@@ -112,6 +117,7 @@ def make_pipeline(controller: ControllerConfig, scenario: Scenario, options: Run
     return planner, pipeline
 
 
+@np.errstate(over="ignore", invalid="ignore", divide="ignore")  # a diverging run "falls", quietly
 def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | str | None = None,
              options: RunOptions | None = None,
              on_tick: Callable[[dict[str, np.ndarray]], None] | None = None) -> RunResult:
@@ -123,6 +129,12 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
     at the floor, a non-finite value, the leg longer than its limit, the torso tilted over)
     ends the run with ``summary["status"] == "fell"`` and a reason; the log then holds the
     ticks before it.  ``on_tick(row)`` is called after each logged tick.
+
+    Before anything runs, :func:`bid_wbc.validation.check_run` rejects (ConfigError) a run of
+    more than ``options.max_ticks`` ticks, a stance shorter than two ticks, an initial CoM below
+    the floor and a robot the loop cannot simulate.  The summary holds finite numbers only
+    (JSON-safe); ``qp_fallbacks`` counts the ticks whose QP failed (iteration or time limit,
+    infeasible) and used the fallback, ``qp_max_iterations`` the most iterations of one tick.
     """
     if isinstance(controller, str):
         controller = load_controller(controller)
@@ -133,9 +145,10 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
     options = options or RunOptions()
     if options.gait is not None and options.gait != controller.template.gait:
         controller = replace(controller, template=replace(controller.template, gait=options.gait))
+    check_run(controller, scenario, options)
     params = controller.template
     dt = scenario.dt
-    n_ticks = int(round(scenario.duration / dt))
+    n_ticks = scenario.n_ticks
 
     com_pos = np.array(scenario.com_pos if scenario.com_pos is not None
                        else (0.0, 0.0, params.z_apex_des), dtype=float)
@@ -161,7 +174,7 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
             com, com_vel = pipeline.com_state(meas)
             out = planner.step(t, com, com_vel, meas.foot_contact if sensed else None,
                                pipeline.feet())
-            tick, feet = pipeline.track(meas, out, com, com_vel, joystick, yaw_rate)
+            tick, feet = pipeline.track(t, meas, out, com, com_vel, joystick, yaw_rate)
         except NoPlanError as exc:
             status, reason, error = "fell", f"t = {t:.3f} s: {exc.reason}", exc
             break
@@ -245,8 +258,23 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
         "max_leg_force": float(np.linalg.norm(log["f_leg"], axis=1).max()) if ticks else 0.0,
         "max_leg_length": max_leg,
         "qp_fallbacks": int(np.count_nonzero(log["qp_status"] == 2)),
+        "qp_max_iterations": int(log["qp_iterations"].max()) if ticks else 0,
         "controller": controller.name,
         "scenario": scenario.name,
         "options": asdict(options),
     }
-    return RunResult(log, summary, error)
+    return RunResult(log, json_safe(summary), error)
+
+
+def json_safe(value):
+    """``value`` with every non-finite float (an overflowed mean of a diverging run) replaced by
+    None, so that ``json.dumps(..., allow_nan=False)`` holds; numpy scalars become Python ones."""
+    if isinstance(value, dict):
+        return {key: json_safe(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(item) for item in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value

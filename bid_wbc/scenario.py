@@ -20,6 +20,11 @@ initial state.  Loaded from TOML (``examples/scenarios/*.toml``)::
     [initial]                            # optional; default: at rest at the apex height
     com_pos = [0.0, 0.0, 1.1]
     com_vel = [0.0, 0.0, 0.0]
+
+Ranges: ``dt`` from :data:`MIN_DT` to 0.02 s and at most the duration; joystick speeds
+``|vx|, |vy| <=`` :data:`MAX_SPEED` and yaw rates ``|yaw_rate| <=`` :data:`MAX_YAW_RATE`; a push
+ends after it starts and starts before the scenario's end.  The number of ticks a run may take
+is capped separately (:data:`bid_wbc.validation.MAX_TICKS`).
 """
 from __future__ import annotations
 
@@ -34,6 +39,15 @@ from .sim.perturbations import ForceWindow
 from .tomlio import check_keys, finite_float, number, read_toml, take_table
 
 INTERPOLATIONS = ("linear", "step")
+MAX_SPEED = 50.0
+"""Largest joystick speed |vx|, |vy| accepted [m/s] (the speed sweep of the reproduction goes to
+30 m/s)."""
+MAX_YAW_RATE = 10.0
+"""Largest joystick yaw rate |yaw_rate| accepted [rad/s]."""
+MIN_DT = 1e-6
+"""Smallest control period accepted [s]."""
+MAX_DT = 0.02
+"""Largest control period accepted [s] (the stance lasts 0.15 s)."""
 
 
 @dataclass(frozen=True)
@@ -44,15 +58,26 @@ class JoystickSchedule:
     interpolation: str = "linear"
 
     def __post_init__(self) -> None:
-        frames = np.asarray(self.keyframes, dtype=float)
+        try:
+            frames = np.asarray(self.keyframes, dtype=float)
+        except (TypeError, ValueError):
+            frames = np.zeros((0, 0))
         if frames.ndim != 2 or frames.shape[1] != 4 or frames.shape[0] < 1:
-            raise ConfigError("joystick.keyframes", self.keyframes,
-                              "a list of [t, vx, vy, yaw_rate] rows")
+            shown = frames.tolist() if frames.size or frames.ndim else self.keyframes
+            raise ConfigError("joystick.keyframes", shown,
+                              "a non-empty list of [t, vx, vy, yaw_rate] rows")
         if not np.all(np.isfinite(frames)):
-            bad = frames[~np.isfinite(frames)][0]
+            bad = float(frames[~np.isfinite(frames)][0])
             raise ConfigError("joystick.keyframes", bad, "every command must be finite")
         if np.any(np.diff(frames[:, 0]) <= 0):
             raise ConfigError("joystick.keyframes", frames[:, 0].tolist(), "times must increase")
+        for column, name, limit, unit in ((1, "vx", MAX_SPEED, "m/s"), (2, "vy", MAX_SPEED, "m/s"),
+                                          (3, "yaw_rate", MAX_YAW_RATE, "rad/s")):
+            values = frames[:, column]
+            if np.any(np.abs(values) > limit):
+                bad = float(values[np.argmax(np.abs(values))])
+                raise ConfigError(f"joystick.keyframes {name}", bad,
+                                  f"|{name}| must be <= {limit:g} {unit}")
         if self.interpolation not in INTERPOLATIONS:
             raise ConfigError("joystick.interpolation", self.interpolation,
                               f"one of {', '.join(INTERPOLATIONS)}")
@@ -63,9 +88,24 @@ class JoystickSchedule:
     @classmethod
     def constant(cls, vx: float, vy: float, yaw_rate: float) -> "JoystickSchedule":
         """The same command for the whole run."""
-        for name, value in (("speed.vx", vx), ("speed.vy", vy), ("yaw_rate", yaw_rate)):
-            finite_float(value, name)
+        for name, value, limit in (("speed.vx", vx, MAX_SPEED), ("speed.vy", vy, MAX_SPEED),
+                                   ("yaw_rate", yaw_rate, MAX_YAW_RATE)):
+            finite_float(value, name, minimum=-limit, maximum=limit)
         return cls(np.array([[0.0, vx, vy, yaw_rate]]), "step")
+
+    def overridden(self, speed: tuple[float, float] | None = None,
+                   yaw_rate: float | None = None) -> "JoystickSchedule":
+        """This schedule with its speed columns (vx, vy) and/or its yaw-rate column replaced by
+        constants, the other columns and the keyframe times kept."""
+        frames = self.keyframes.copy()
+        if speed is not None:
+            for name, value in zip(("speed.vx", "speed.vy"), speed):
+                finite_float(value, name, minimum=-MAX_SPEED, maximum=MAX_SPEED)
+            frames[:, 1:3] = speed
+        if yaw_rate is not None:
+            finite_float(yaw_rate, "yaw_rate", minimum=-MAX_YAW_RATE, maximum=MAX_YAW_RATE)
+            frames[:, 3] = yaw_rate
+        return JoystickSchedule(frames, self.interpolation)
 
     def at(self, t: float) -> tuple[float, float, float]:
         """Command (vx, vy, yaw_rate) at time ``t`` [s]."""
@@ -98,8 +138,10 @@ class Scenario:
         finite_float(self.dt, "dt", minimum=0.0, strict_min=True)
         if self.dt > self.duration:
             raise ConfigError("dt", self.dt, f"must be <= duration = {self.duration:g} s")
-        if self.dt > 0.02:
-            raise ConfigError("dt", self.dt, "must be <= 0.02 s (the stance lasts 0.15 s)")
+        if self.dt > MAX_DT:
+            raise ConfigError("dt", self.dt, f"must be <= {MAX_DT:g} s (the stance lasts 0.15 s)")
+        if self.dt < MIN_DT:
+            raise ConfigError("dt", self.dt, f"must be >= {MIN_DT:g} s")
         for name in ("com_pos", "com_vel"):
             value = getattr(self, name)
             if value is not None:
@@ -110,6 +152,22 @@ class Scenario:
     def with_overrides(self, **changes) -> "Scenario":
         """A copy with some fields replaced (validated again)."""
         return replace(self, **changes)
+
+    @property
+    def n_ticks(self) -> int:
+        """Number of control ticks of a run: round(duration / dt)."""
+        return int(round(self.duration / self.dt))
+
+
+def check_push_windows(pushes, duration: float, field_name: str = "push",
+                       source: str | None = None) -> None:
+    """Each push must end after it starts and start before the run ends (``duration`` [s]);
+    a window entirely after the run would never act."""
+    for i, push in enumerate(pushes):
+        if push.start >= duration:
+            raise ConfigError(f"{field_name}[{i}].start", push.start,
+                              f"must be < the duration {duration:g} s (the push would never act)",
+                              source)
 
 
 def _vector3(value, field_name: str, source: str) -> tuple[float, float, float]:
@@ -150,14 +208,22 @@ def scenario_from_dict(data: dict, source: str, name: str = "scenario") -> Scena
         if end <= start:
             raise ConfigError(f"push[{i}].end", end, f"must be > start = {start:g} s", source)
         pushes.append(ForceWindow(force, start, end))
+    check_push_windows(pushes, duration, "push", source)
     initial = take_table(data, "initial", source, required=False)
     check_keys(initial, {"com_pos", "com_vel"}, "initial", source)
     com_pos = _vector3(initial["com_pos"], "initial.com_pos", source) if "com_pos" in initial else None
     com_vel = _vector3(initial["com_vel"], "initial.com_vel", source) if "com_vel" in initial \
         else (0.0, 0.0, 0.0)
     description = data.get("description", "")
-    return Scenario(duration=duration, dt=dt, joystick=joystick, pushes=tuple(pushes),
-                    com_pos=com_pos, com_vel=com_vel, name=name, description=str(description))
+    if not isinstance(description, str):
+        raise ConfigError("description", description, "must be a string", source)
+    try:
+            return Scenario(duration=duration, dt=dt, joystick=joystick, pushes=tuple(pushes),
+                        com_pos=com_pos, com_vel=com_vel, name=name, description=description)
+    except ConfigError as exc:
+        if exc.source:
+            raise
+        raise ConfigError(exc.field, exc.value, exc.allowed, source) from None
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:

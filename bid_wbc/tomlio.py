@@ -13,16 +13,33 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
 from .errors import ConfigError
 
 
+MAX_TOML_BYTES = 1_000_000
+"""Largest TOML file read [bytes] (the shipped ones are a few kB)."""
+
+
 def read_toml(path: str | Path) -> dict[str, Any]:
-    """Parse a TOML file; a syntax error becomes a :class:`ConfigError` naming the file."""
+    """Parse a TOML file; every failure is one :class:`ConfigError` naming the file: unreadable,
+    larger than :data:`MAX_TOML_BYTES`, not UTF-8, or malformed TOML."""
     path = Path(path)
     try:
         with path.open("rb") as handle:
-            return tomllib.load(handle)
+            raw = handle.read(MAX_TOML_BYTES + 1)
+    except OSError as exc:
+        raise ConfigError("file", str(path), f"cannot be read ({exc.strerror or exc})") from None
+    if len(raw) > MAX_TOML_BYTES:
+        raise ConfigError("file", str(path), f"larger than {MAX_TOML_BYTES:,} bytes; a TOML "
+                          "file of bid-wbc is a few kB")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError("toml", str(path), f"not UTF-8 text (byte {raw[exc.start]:#04x} at "
+                          f"offset {exc.start}); TOML files are UTF-8") from None
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError("toml", str(path), f"malformed TOML ({exc})") from None
-    except OSError as exc:
-        raise ConfigError("file", str(path), f"cannot be read ({exc.strerror})") from None
+    except RecursionError:
+        raise ConfigError("toml", str(path), "malformed TOML (nested too deeply)") from None
 
 
 def take_table(data: dict, key: str, source: str, required: bool = True) -> dict:

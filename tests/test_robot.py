@@ -148,7 +148,7 @@ def test_massless_robot_is_rejected(tmp_path):
 
 
 def test_point_mass_without_rotational_inertia_on_a_free_flyer_is_rejected(tmp_path):
-    # DESIGN pitfall 9: M is singular (rotational block zero), Pinocchio would return NaN silently
+    # M is singular (rotational block zero): Pinocchio would return NaN without an error
     urdf = (SHIPPED / "robot.urdf").read_text().replace(
         'ixx="0.2" ixy="0.0" ixz="0.0" iyy="0.2" iyz="0.0" izz="0.2"',
         'ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"')

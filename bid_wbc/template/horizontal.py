@@ -6,7 +6,7 @@ the CoM position at the next touch-down chi(T_s) + T_f chidot(T_s) = chi_TD,2,de
 remaining free parameter p~_chi of (20) is chosen to minimise the mean square deviation (25) of
 the leg-force ground intersection point (CMP, (21)) from its mean (22).
 
-Implementation notes (DESIGN pitfalls 1 and 2):
+Implementation notes:
 
 * d(t_s) of (21) depends on the vertical plan only, so the cost (25) is exactly quadratic in
   p~_chi and its minimiser -beta / (2 alpha) of (27) is computed directly from the discretised
@@ -132,7 +132,7 @@ def cmp_trajectory(coeffs_xyz: np.ndarray, times: np.ndarray, stance_time: float
                    z_floor: float) -> np.ndarray:
     """CMP chi_int(t_s) (21) of a planned stance at ``times`` (n,) -> (n, 2) [m].
 
-    Uses the analytic limit of f_chi / f_z at the stance ends (DESIGN pitfall 1): for planned
+    Uses the analytic limit of f_chi / f_z at the stance ends (both vanish there): for planned
     stances both accelerations share the factor t_s (t_s - T_s), so the ratio is
     (12 p4_chi + 20 p5_chi (t_s + T_s)) / (12 p4_z), valid on the closed interval [0, T_s].
     """

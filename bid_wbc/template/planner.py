@@ -5,7 +5,8 @@ Each control tick the planner reads the measured CoM state and the joystick and 
 the touch-down (3)-(7), plans the next stance, predicts that stance's take-off and flight and
 plans the stance after it, so both upcoming foot targets are known at every tick (Sec. III-E).
 At touch-down the stance is planned once from the measured state and then played back as
-feed-forward in t_s (DESIGN pitfall 5); during stance the two stances after it are previewed.
+feed-forward in t_s (replanning in stance would fight the dead-beat plan); during stance the
+two stances after it are previewed.
 """
 from __future__ import annotations
 

@@ -62,7 +62,8 @@ class StancePlan(NamedTuple):
     def mean_com_acceleration(self, t0: float, t1: float, dt: float) -> np.ndarray:
         """Mean planned CoM acceleration over the tick [t0, t0 + dt] [m/s^2], zero beyond T_s.
 
-        The exact integral of (28) over the tick divided by dt (DESIGN pitfall 6):
+        The exact integral of (28) over the tick divided by dt, not (28) at t0 (which
+        would leave a per-tick error that accumulates over the stance):
         (v(t1) - v(t0)) / dt with t1 = min(t0 + dt, T_s).
         """
         return self.coeffs @ (velocity_row(t1) - velocity_row(t0)) / dt

@@ -5,8 +5,8 @@ Public API (the CLI calls these):
 * :func:`start_server` -> ``(vis, url)``: loopback-only Meshcat server; :func:`stop_server`.
 * :class:`LiveView` ``(vis, mass, dt, realtime=True, robot=None)`` with ``on_tick(row)``.
 * :func:`replay` ``(log, vis, mass, realtime=True, robot=None)`` for ``bid-wbc view LOG.npz``.
-* :func:`write_html` ``(log, path, mass, fps=30, robot=None) -> Path``: self-contained HTML
-  animation.
+* :func:`write_html` ``(log, path, mass, fps=30, note=None, robot=None) -> Path``:
+  self-contained HTML animation (written whole or not at all); :func:`html_page` its text.
 * :func:`load_log` ``(path, robot=None) -> dict``; :func:`log_row` ``(log, k) -> dict``;
   :func:`check_log` ``(log, robot=None) -> (N, RobotModel | None)``.
 * :class:`Scene` (``setup``, ``update(row, frame=None)``), :class:`UrdfRobot` (URDF robots).
@@ -18,7 +18,7 @@ are drawn as before.
 from .camera import set_camera_position
 from .live import LiveView
 from .logio import LogFormatError, check_log, frame_indices, load_log, log_row, validate_log
-from .recording import record, write_html
+from .recording import html_page, record, write_html
 from .replay import replay
 from .scene import NodeState, Scene
 from .server import ViewerServerError, start_server, stop_server
@@ -37,6 +37,6 @@ def __getattr__(name):
 __all__ = [
     "DEFAULT_CAMERA", "DEFAULT_LOOK_HEIGHT", "LiveView", "LogFormatError", "NodeState",
     "RecordingWindow", "Scene", "Style", "UrdfRobot", "ViewerServerError", "check_log", "frame_indices",
-    "load_log", "log_row", "record", "replay", "set_camera_position", "start_server",
+    "html_page", "load_log", "log_row", "record", "replay", "set_camera_position", "start_server",
     "stop_server", "validate_log", "write_html",
 ]

@@ -44,7 +44,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import BidError, ConfigError
-from ..log import LOG_FIELDS
+from ..log import LOG_FIELDS, LogFormatError
+from ..log import validate_log as generic_validate
 from ..log import load_log as read_log
 
 #: key -> trailing shape (``None`` = any length on that axis) the viewer needs (from the log's
@@ -58,16 +59,6 @@ REQUIRED_KEYS: dict[str, tuple] = {
 MULTIBODY_KEYS: dict[str, tuple] = {"q": (None,), "v": (None,), "tau": (None,),
                                     "foot_contact": (2,), "foot_force": (2, 3)}
 OPTIONAL_KEYS: dict[str, tuple] = {"com_plan": (None, 3), "com_td_target": (3,), **MULTIBODY_KEYS}
-
-
-class LogFormatError(BidError, ValueError):
-    """A log lacks a key the viewer needs, or an array has the wrong shape."""
-
-    def __init__(self, field: str, value: object, allowed: str):
-        self.field = field
-        self.value = value
-        self.allowed = allowed
-        super().__init__(f"{field} = {value!r}: {allowed}")
 
 
 def _shape_matches(shape: tuple, expected: tuple) -> bool:
@@ -87,6 +78,10 @@ def check_log(log: dict, robot=None, robot_field: str | None = None):
     """Check the log; return ``(N, robot)`` with the loaded RobotModel of a multibody log (one
     with ``q``), None for a point-mass log (where ``robot`` is ignored).
 
+    Besides the viewer's keys and the robot's widths, the checks of
+    :func:`bid_wbc.log.validate_log` (dtypes, finite values, increasing time) apply, so that a
+    log built in Python is held to the same rules as a loaded one.
+
     robot_field:
         How errors name the robot's source (default ``"robot"`` for an override, else
         ``"log['robot']"``); the CLI passes ``"--robot"``.
@@ -97,6 +92,8 @@ def check_log(log: dict, robot=None, robot_field: str | None = None):
     n_ticks = int(np.shape(log["t"])[0]) if np.ndim(log["t"]) == 1 else -1
     if n_ticks < 1:
         raise LogFormatError("log['t'].shape", np.shape(log["t"]), "shape (N,) with N >= 1")
+    generic_validate(log)
+    _check_extent(log)
     for key, trailing in {**REQUIRED_KEYS, **OPTIONAL_KEYS}.items():
         if key not in log:
             continue
@@ -115,6 +112,26 @@ def check_log(log: dict, robot=None, robot_field: str | None = None):
     if not np.all(np.isfinite(np.asarray(log["q"], dtype=float))):
         raise LogFormatError("log['q']", "non-finite values", "a finite configuration at every tick")
     return n_ticks, model
+
+
+MAX_COORDINATE = 1e6
+"""Largest |coordinate| [m] of a position the viewer draws (a run at 20 m/s covers 2e4 m in
+1000 s)."""
+POSITION_KEYS = ("com_pos", "foot_pos", "foot_targets", "joystick_pos", "com_td_target",
+                 "com_plan")
+
+
+def _check_extent(log: dict) -> None:
+    """Positions within +-:data:`MAX_COORDINATE` (a diverged run cannot be drawn)."""
+    for key in POSITION_KEYS:
+        if key not in log:
+            continue
+        values = np.asarray(log[key], dtype=float)
+        big = np.abs(values) > MAX_COORDINATE   # NaN (no plan) compares False
+        if big.any():
+            index = tuple(int(i) for i in np.argwhere(big)[0])
+            raise LogFormatError(f"log[{key!r}]", f"{values[index]:g} at index {index}",
+                                 f"positions within +-{MAX_COORDINATE:g} m for the viewer")
 
 
 def robot_spec(source) -> str | None:
@@ -151,14 +168,10 @@ def log_robot(log: dict, robot=None, robot_field: str | None = None):
 
 
 def load_log(path, robot=None, robot_field: str | None = None) -> dict:
-    """Read ``log.npz`` into a dict of numpy arrays and check it (see :func:`validate_log`)."""
-    path = Path(path)
-    if not path.is_file():
-        raise LogFormatError("log path", str(path), "an existing .npz file written by `bid-wbc run`")
-    try:
-        log = read_log(path)
-    except (OSError, ValueError) as exc:
-        raise LogFormatError("log path", str(path), f"a .npz file written by `bid-wbc run` ({exc})") from None
+    """Read ``log.npz`` into a dict of numpy arrays and check it: the archive, dtypes, shapes,
+    time and finite values (:func:`bid_wbc.log.load_log`), then what the viewer needs
+    (:func:`validate_log`)."""
+    log = read_log(Path(path))
     validate_log(log, robot, robot_field)
     return log
 

@@ -12,6 +12,8 @@ from __future__ import annotations
 import base64
 import html
 import json
+import os
+import tempfile
 from pathlib import Path
 
 import meshcat
@@ -34,10 +36,12 @@ _TEMPLATE = """<!DOCTYPE html>
 <style>
 body {{ margin: 0; background: #191970; }}
 #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
+#bid-note {{ position: fixed; top: 8px; left: 8px; padding: 4px 8px; font: 14px sans-serif;
+            color: #fff; background: #b22222; border-radius: 4px; z-index: 10; }}
 </style>
 </head>
 <body>
-<div id="meshcat-pane"></div>
+{note}<div id="meshcat-pane"></div>
 <script>
 {viewer_js}
 </script>
@@ -79,10 +83,15 @@ def pack_command(command: dict) -> str:
     return base64.b64encode(umsgpack.packb(command, force_float_precision="single")).decode("ascii")
 
 
-def render_html(commands: list[dict], title: str = "bid-wbc") -> str:
-    """Self-contained HTML page that replays the lowered meshcat ``commands``."""
+def render_html(commands: list[dict], title: str = "bid-wbc", note: str | None = None) -> str:
+    """Self-contained HTML page that replays the lowered meshcat ``commands``; ``note`` (e.g.
+    "fell at t = 2.3 s: ...") is shown in a red box over the view and in the title."""
     packed = json.dumps([pack_command(c) for c in commands], separators=(",\n", ":"))
-    return _TEMPLATE.format(title=html.escape(title), viewer_js=viewer_js(), commands=packed)
+    banner = f'<div id="bid-note">{html.escape(note)}</div>\n' if note else ""
+    if note:
+        title = f"{title}: {note}"
+    return _TEMPLATE.format(title=html.escape(title), viewer_js=viewer_js(), commands=packed,
+                            note=banner)
 
 
 def compress_animation(animation: Animation) -> None:
@@ -130,14 +139,34 @@ def record(log: dict, mass: float, fps: float = 30.0, *, gravity: float = 9.81,
     return vis, scene, animation
 
 
-def write_html(log: dict, path, mass: float, fps: float = 30.0, **kwargs) -> Path:
+def html_page(log: dict, mass: float, fps: float = 30.0, note: str | None = None,
+              **kwargs) -> str:
+    """The run as a self-contained static HTML page (see :func:`write_html`); a log without
+    ticks (a run that fell at once) gives a page with only the note."""
+    if "t" in log and np.ndim(log["t"]) == 1 and len(log["t"]) == 0:
+        return render_html([], note=note or "the run has no ticks")
+    vis, _, _ = record(log, mass, fps, **kwargs)
+    return render_html(vis.window.scene_commands(), note=note)
+
+
+def write_html(log: dict, path, mass: float, fps: float = 30.0, note: str | None = None,
+               **kwargs) -> Path:
     """Write the run as a self-contained static HTML animation; return its path.
 
-    ``kwargs`` go to :func:`record` (gravity, style, camera, look_height, follow, robot).
+    ``note`` is shown over the view (the CLI passes "fell: <reason>" for a fallen run);
+    ``kwargs`` go to :func:`record` (gravity, style, camera, look_height, follow, robot).  The
+    page is written to a temporary file beside ``path`` and renamed: never half a page.
     """
-    vis, _, _ = record(log, mass, fps, **kwargs)
+    page = html_page(log, mass, fps, note, **kwargs)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(vis.static_html(), encoding="utf-8")
+    handle, temp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8") as out:
+            out.write(page)
+        os.replace(temp, path)
+    except BaseException:
+        Path(temp).unlink(missing_ok=True)
+        raise
     return path
 

@@ -73,6 +73,10 @@ def _phong(color: int, **kwargs) -> mg.MeshPhongMaterial:
     return mg.MeshPhongMaterial(color=color, **kwargs)
 
 
+MAX_GRID_LINES = 400
+"""Most grid lines along each axis of the ground (the spacing grows on a larger ground)."""
+
+
 def _ribbon(points_xy: np.ndarray, width: float, z: float) -> mg.TriangularMeshGeometry | None:
     """A flat strip of the given width [m] along a polyline in the xy plane (normals up)."""
     points = np.asarray(points_xy, dtype=float)
@@ -245,7 +249,8 @@ class Scene:
             h = s.live_ground_half_extent
             bounds = (-h, h, -h, h)
         x0, x1, y0, y1 = (float(b) for b in bounds)
-        step = s.grid_spacing
+        # at most about MAX_GRID_LINES lines per axis: a coarser grid on a huge ground
+        step = max(s.grid_spacing, max(x1 - x0, y1 - y0) / MAX_GRID_LINES)
         x0, y0 = np.floor(x0 / step) * step, np.floor(y0 / step) * step
         x1, y1 = np.ceil(x1 / step) * step, np.ceil(y1 / step) * step
         thickness = 0.02

@@ -167,7 +167,7 @@ class MultibodyController:
         self.posture = PostureTask(robot.posture, robot.root_nv, s.w_posture, s.posture_kp,
                                    s.posture_kd)
         self.regularisation = RegularisationTask(s.reg_acceleration, s.reg_force, s.reg_torque)
-        self.solver = QpSolver(s.eps_abs, s.max_iter)
+        self.solver = QpSolver(s.eps_abs, s.max_iter, s.time_limit)
         self._builders: dict[tuple, QpBuilder] = {}
         self._last_tau = np.zeros(robot.n_actuated)
         self.last_problem: QpProblem | None = None

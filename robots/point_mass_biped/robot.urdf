@@ -5,7 +5,7 @@
 
   * `base` carries the whole mass; its origin is the centre of mass (CoM).  robot.toml loads it
     with a translation-only root joint (pin.JointModelTranslation), so q = CoM position [m],
-    v = CoM velocity [m/s] and the mass matrix is M = 50 kg * I3 (regular; DESIGN pitfall 9).
+    v = CoM velocity [m/s] and the mass matrix is M = 50 kg * I3 (regular, so its dynamics never return NaN).
     The rotational inertia (a solid sphere of radius 0.1 m) does not enter M with that root;
     it is there so that the file also loads regularly with a free-flyer root.
   * The feet are NOT degrees of freedom.  For the "massless_leg_point_foot" contact model the
