@@ -197,9 +197,10 @@ class FootContact(Contact):
     """A foot in stance, made of ``k`` contact points (multibody robots, ``rigid_foot``).
 
     Each point ``i`` (a frame on the foot, e.g. a sole corner) carries a world-frame force
-    ``f_i`` that enters the dynamics as ``J_i^T f_i``; each is unilateral (``f_i,z >= 0``) and
-    inside the friction pyramid ``|f_i,x|, |f_i,y| <= mu f_i,z``, so the centre of pressure stays
-    in the convex hull of the points (on the sole).  Their sum is at most ``max_force`` times the
+    ``f_i`` that enters the dynamics as ``J_i^T f_i``; each is inside the friction pyramid
+    ``|f_i,x|, |f_i,y| <= mu f_i,z`` (which makes it unilateral, ``f_i,z >= 0``: no separate
+    rows, as in TSID), so the centre of pressure stays in the convex hull of the points (on the
+    sole).  Their sum is at most ``max_force`` times the
     ramp factor (:meth:`set_ramp`: 0 -> 1 while a contact is added, so the force does not jump).
 
     The foot does not move: with a flat foot (``k >= 3``) the 6D acceleration of ``frame`` is
@@ -232,18 +233,17 @@ class FootContact(Contact):
         if offsets is not None and self.spatial:
             self.offsets = np.array(offsets, dtype=float).reshape(k, 3)
         self._jacobian = None
+        # per point the friction pyramid |f_x|, |f_y| <= mu f_z, which also keeps f_z >= 0
+        # (pushing only), and one row for the foot: sum f_z <= max_force
         pyramid = _pyramid_rows(self.mu)
-        rows = np.zeros((5 * k + 1, 3 * k))
+        rows = np.zeros((4 * k + 1, 3 * k))
         for i in range(k):
-            rows[i, 3 * i + 2] = 1.0                       # f_i,z >= 0
-            rows[k + 1 + 4 * i:k + 5 + 4 * i, 3 * i:3 * i + 3] = pyramid
-            rows[k, 3 * i + 2] = 1.0                       # sum f_z <= max_force
+            rows[1 + 4 * i:5 + 4 * i, 3 * i:3 * i + 3] = pyramid
+            rows[0, 3 * i + 2] = 1.0
         self._in_force = rows
-        self._in_lower = np.concatenate([np.zeros(k), [-np.inf], np.full(4 * k, -np.inf)])
-        self._in_upper = np.concatenate([np.full(k, np.inf), [self.max_force],
-                                         np.zeros(4 * k)])
-        self._groups = (((UNILATERAL, None),) * k + ((None, FORCE_LIMIT),)
-                        + ((None, FRICTION),) * (4 * k))
+        self._in_lower = np.full(4 * k + 1, -np.inf)
+        self._in_upper = np.concatenate([[self.max_force], np.zeros(4 * k)])
+        self._groups = ((None, FORCE_LIMIT),) + ((None, FRICTION),) * (4 * k)
         self._eq_force = np.zeros((6 if self.spatial else 3, 3 * k))
         self._eq_rhs = np.zeros(6 if self.spatial else 3)
 
@@ -259,7 +259,7 @@ class FootContact(Contact):
 
     def set_ramp(self, fraction: float) -> None:
         """Scale the largest total normal force by ``fraction`` in [0, 1]."""
-        self._in_upper[self.n_points] = self.max_force * min(max(fraction, 0.0), 1.0)
+        self._in_upper[0] = self.max_force * min(max(fraction, 0.0), 1.0)
 
     def compute(self, state, layout):
         if self._jacobian is None or self._jacobian.shape[1] != layout.nv:
