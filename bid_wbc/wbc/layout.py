@@ -44,6 +44,7 @@ class VariableLayout:
     contact_points: tuple[int, ...] | None = None
     scale: np.ndarray = field(init=False, repr=False)
     _starts: tuple[int, ...] = field(init=False, repr=False)
+    _n_forces: int = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         points = self.contact_points
@@ -53,6 +54,7 @@ class VariableLayout:
             raise ValueError(f"contact_points = {points!r}: one count >= 1 per contact "
                              f"{self.contacts!r}")
         object.__setattr__(self, "contact_points", tuple(int(p) for p in points))
+        object.__setattr__(self, "_n_forces", 3 * sum(self.contact_points))
         starts, start = [], self.nv
         for p in points:
             starts.append(start)
@@ -73,7 +75,7 @@ class VariableLayout:
     @property
     def n_forces(self) -> int:
         """Number of force variables (3 per force point)."""
-        return 3 * sum(self.contact_points)
+        return self._n_forces
 
     @property
     def vdot(self) -> slice:

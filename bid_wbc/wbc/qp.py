@@ -19,6 +19,7 @@ parts, e.g. the regularisation and the actuation matrix, are built once).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from typing import Sequence
 
@@ -128,6 +129,10 @@ class QpBuilder:
         self.eq_labels = tuple(eq_labels)
         self.in_groups = tuple(in_groups)
         self._constant_key: tuple | None = None
+        self._nf = nv + layout.n_forces
+        self._dynamics_scale = layout.scale[:self._nf] * (1.0 / layout.force_scale)
+        self._torque_row_scale = layout.scale[:self._nf] * (1.0 / layout.torque_scale)
+        self._limited_rows = root_nv + self.limited
         self._built = False  # constant inequality rows of contacts are written once
         self._H_const = np.zeros((n, n))
         self._g_const = np.zeros(n)
@@ -157,7 +162,7 @@ class QpBuilder:
             if task.vdot_only:  # most tasks act on v_dot alone: stack them, one product below
                 A, b = task.compute(state, layout)
                 unit = task.unit(layout)
-                root = np.sqrt(task.weight) / unit
+                root = math.sqrt(task.weight) / unit
                 stacked_A.append(A[:, :nv] * (root * layout.accel_scale))
                 stacked_b.append(b * root)
             else:
@@ -186,15 +191,14 @@ class QpBuilder:
             self.l[in_row:in_row + m] = rows.in_lower * (1.0 / force_scale)
             self.u[in_row:in_row + m] = rows.in_upper * (1.0 / force_scale)
             in_row += m
-        nf = nv + layout.n_forces
-        scale = layout.scale[:nf] * (1.0 / force_scale)
-        np.multiply(dynamics[:n_dyn], scale, out=self.A[:n_dyn, :nf])
+        nf = self._nf
+        np.multiply(dynamics[:n_dyn], self._dynamics_scale, out=self.A[:n_dyn, :nf])
         self.b[:n_dyn] = state.nonlinear[:n_dyn] * (-1.0 / force_scale)
         if self.eliminated and len(self.limited):
             # -tau_max <= (M v_dot - J^T f + h)[joint] <= tau_max, normalised by the torque scale
-            joints = self.root_nv + self.limited
+            joints = self._limited_rows
             torque_scale = layout.torque_scale
-            self.C[self._torque_rows, :nf] = dynamics[joints] * (layout.scale[:nf] / torque_scale)
+            self.C[self._torque_rows, :nf] = dynamics[joints] * self._torque_row_scale
             h = state.nonlinear[joints]
             self.u[self._torque_rows] = (self._limits - h) * (1.0 / torque_scale)
             self.l[self._torque_rows] = (-self._limits - h) * (1.0 / torque_scale)
