@@ -9,18 +9,16 @@ torques against the URDF's effort limits read by Pinocchio itself.
 from __future__ import annotations
 
 import functools
-import math
 
 import numpy as np
-import pinocchio as pin
-import pytest
 
-from bid_wbc.resources import data_dir
 from bid_wbc.run import RunOptions, simulate
 from bid_wbc.scenario import JoystickSchedule, Scenario
 from bid_wbc.sim import ForceWindow
 
-G = 9.81
+import mb_measure as mb
+from mb_measure import G, apexes, segments, slips, tilt_deg
+
 DESIGN_APEX = 1.1  # controllers/biped3d.toml: z_floor + apex_height [m]
 
 
@@ -34,55 +32,8 @@ def hop(robot: str = "biped3d", gait: str = "two_feet", duration: float = 5.0,
     return simulate(controller, scenario, RunOptions(robot=robot))
 
 
-def segments(phase, value):
-    mask = (np.asarray(phase) == value).astype(int)
-    edges = np.diff(np.r_[0, mask, 0])
-    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)))
-
-
-def apexes(log) -> np.ndarray:
-    """Apex of each flight from the ballistic state at its first rising tick [m]."""
-    out = []
-    for a, b in segments(log["phase"], 0):
-        zdot, z = log["com_vel"][a:b, 2], log["com_pos"][a:b, 2]
-        rising = np.flatnonzero(zdot > 0)
-        if len(rising) and b - a >= 5:
-            i = rising[0]
-            out.append(z[i] + zdot[i] ** 2 / (2 * G))
-    return np.array(out)
-
-
-def tilt_deg(log) -> np.ndarray:
-    """Angle of the torso's z axis from vertical at every tick [deg]."""
-    tilts = []
-    for q in log["q"]:
-        rotation = pin.Quaternion(q[6], q[3], q[4], q[5]).normalized().matrix()
-        tilts.append(math.degrees(math.acos(min(1.0, rotation[2, 2]))))
-    return np.array(tilts)
-
-
-def slips(log) -> list[float]:
-    """Largest horizontal travel of each foot's sole centre during each of its contacts [m]."""
-    out = []
-    contact = log["foot_contact"].astype(bool)
-    for leg in (0, 1):
-        for a, b in segments(contact[:, leg], 1):
-            xy = log["foot_pos"][a:b, leg, :2]
-            out.append(float(np.linalg.norm(xy - xy[0], axis=1).max()))
-    return out
-
-
-def effort_limits(robot: str) -> np.ndarray:
-    folder = data_dir("robots") / robot
-    urdf = next(folder.glob("*.urdf"))
-    model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
-    return np.array(model.effortLimit[6:])
-
-
 def assert_hops_within_limits(log, robot: str, mu: float = 0.55, measured: bool = True):
-    assert np.all(log["qp_status"] != 2), "a QP fell back"
-    limits = effort_limits(robot)
-    assert np.all(np.abs(log["tau"]) <= limits * (1 + 1e-9)), "a torque beyond the URDF's effort"
+    mb.assert_no_fallback_and_torques_within_limits(log, robot)
     # the QP's planned ground force on each foot: inside its pyramid on every tick (each corner
     # is, so their sum is)
     planned = log["foot_force_qp"]
