@@ -82,15 +82,15 @@ def _number(option: str, positive: bool = False, limit: float | None = None):
     return convert
 
 
-def _count(option: str):
-    """argparse type: an integer >= 1."""
+def _count(option: str, minimum: int = 1):
+    """argparse type: an integer >= ``minimum``."""
     def convert(text: str) -> int:
         try:
             value = int(text)
         except ValueError:
             raise UsageError(f"{option} = {text!r}: expected an integer") from None
-        if value < 1:
-            raise UsageError(f"{option} = {text!r}: must be >= 1")
+        if value < minimum:
+            raise UsageError(f"{option} = {text!r}: must be >= {minimum}")
         return value
     return convert
 
@@ -215,6 +215,15 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="measure planner, QP and loop speed", epilog=EXIT_CODES)
     bench.add_argument("--json", action="store_true", help="print the results as JSON")
     bench.add_argument("--quick", action="store_true", help="fewer samples (for tests)")
+
+    check = sub.add_parser("check-robot", help="check a robot model: Pinocchio against MuJoCo "
+                           "(mass, CoM, mass matrix), frames, contact points, limits",
+                           epilog=EXIT_CODES)
+    check.add_argument("robot", help="robot name (robots/<name>/robot.toml) or a robot.toml path")
+    check.add_argument("--configurations", type=_count("--configurations"), default=10,
+                       help="configurations compared: neutral, posture, then random [10]")
+    check.add_argument("--seed", type=_count("--seed", minimum=0), default=0,
+                       help="seed of the random configurations [0]")
 
     rep = sub.add_parser("reproduce", help="regenerate the paper's figures and table",
                          epilog=EXIT_CODES)
@@ -497,7 +506,18 @@ def cmd_reproduce(args) -> int:
     return EXIT_OK
 
 
-COMMANDS = {"run": cmd_run, "view": cmd_view, "bench": cmd_bench, "reproduce": cmd_reproduce}
+def cmd_check_robot(args) -> int:
+    """``bid-wbc check-robot ROBOT``: 0 when Pinocchio and MuJoCo agree, 1 when not."""
+    from .check_robot import check_robot
+
+    report = check_robot(args.robot, configurations=args.configurations, seed=args.seed)
+    for line in report.lines():
+        print(line)
+    return EXIT_OK if report.ok else EXIT_FELL
+
+
+COMMANDS = {"run": cmd_run, "view": cmd_view, "bench": cmd_bench, "reproduce": cmd_reproduce,
+            "check-robot": cmd_check_robot}
 
 
 def _error(message: str) -> None:

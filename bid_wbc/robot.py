@@ -3,8 +3,11 @@
 One loader for every robot: the paper's point mass (URDF with a translation-only root) and
 free-flyer URDF bipeds.  ``robot.toml`` holds::
 
-    urdf = "robot.urdf"                 # relative to robot.toml
+    urdf = "robot.urdf"                 # relative to robot.toml, or a file of an installed package:
+    # urdf = { package = "example-robot-data", path = "robots/g1_description/urdf/g1.urdf" }
     root_joint = "translation"          # "translation" | "free_flyer" (default) | "fixed"
+    [frames]                            # optional: extra frames, e.g. a sole centre
+    left_sole = { parent = "left_ankle_roll_link", xyz = [0.035, 0.0, -0.035], rpy = [0, 0, 0] }
     [contact]
     model = "massless_leg_point_foot"   # | "rigid_point_foot" | "rigid_foot"
     foot_frames = { left = "left_foot", right = "right_foot" }
@@ -25,6 +28,14 @@ free-flyer URDF bipeds.  ``robot.toml`` holds::
     cone = "pyramidal"
     impratio = 1.0
 
+A URDF named by ``{ package, path }`` is looked up as ``<share>/<package>/<path>`` in the share
+folders of :func:`package_share_dirs` (``BID_WBC_PACKAGE_PATH``, the environment's
+``cmeel.prefix/share`` (pip wheels such as ``example-robot-data``), ``<sys.prefix>/share``,
+``AMENT_PREFIX_PATH``, ``ROS_PACKAGE_PATH``); its ``package://`` meshes are found the same way.
+``[frames]`` adds fixed frames (``<name> = { parent = <link or frame>, xyz = [m], rpy = [rad] }``)
+before the contact frames are resolved, so a foot frame can be put at a sole centre the URDF has
+no link for.
+
 Contact models: ``massless_leg_point_foot`` (the paper's massless legs), ``rigid_point_foot``
 (one contact point at the foot frame's origin) and ``rigid_foot`` (each foot is a rigid set of
 contact points: the sole corners of a flat foot, the one point of a point foot; by default the
@@ -43,6 +54,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
@@ -256,16 +268,10 @@ def load_robot(name_or_path: str | Path = "point_mass_biped") -> RobotModel:
     toml_path = resolve("robots", name_or_path)
     source = str(toml_path)
     data = read_toml(toml_path)
-    check_keys(data, {"description", "urdf", "root_joint", "contact", "limits", "posture",
-                      "mujoco"}, "robot", source)
+    check_keys(data, {"description", "urdf", "root_joint", "frames", "contact", "limits",
+                      "posture", "mujoco"}, "robot", source)
 
-    urdf_name = data.get("urdf")
-    if not isinstance(urdf_name, str) or not urdf_name:
-        raise ConfigError("urdf", urdf_name, "required: path of the URDF file, relative to robot.toml",
-                          source)
-    urdf_path = (toml_path.parent / urdf_name).resolve()
-    if not urdf_path.is_file():
-        raise ConfigError("urdf", urdf_name, f"no such file ({urdf_path})", source)
+    urdf_name, urdf_path = _urdf_file(data.get("urdf"), toml_path, source)
 
     root_joint = data.get("root_joint", "free_flyer")
     if root_joint not in ROOT_JOINTS:
@@ -273,6 +279,7 @@ def load_robot(name_or_path: str | Path = "point_mass_biped") -> RobotModel:
     urdf = inspect_urdf(urdf_path, urdf_name, source)
     model = _build_model(urdf_path, root_joint, source)
     name = toml_path.parent.name if toml_path.name == "robot.toml" else toml_path.stem
+    _add_frames(model, take_table(data, "frames", source, required=False), source)
     frames = tuple(frame.name for frame in model.frames)
 
     contact = take_table(data, "contact", source)
@@ -321,6 +328,119 @@ def load_robot(name_or_path: str | Path = "point_mass_biped") -> RobotModel:
                       contact_frames=contact_frames, contact_points=contact_points,
                       foot_links=foot_links, root_link=urdf.root,  # type: ignore[arg-type]
                       posture=posture, mujoco=mujoco)
+
+
+def package_share_dirs() -> list[Path]:
+    """Folders that hold installed packages as ``<folder>/<package>/...``, first match wins.
+
+    In order: the entries of ``BID_WBC_PACKAGE_PATH`` (``os.pathsep``-separated), then for this
+    Python environment ``<site-packages>/cmeel.prefix/share`` (where pip wheels built with cmeel,
+    e.g. ``example-robot-data``, install their data) and ``<sys.prefix>/share``, then
+    ``<prefix>/share`` of every ``AMENT_PREFIX_PATH`` entry and every ``ROS_PACKAGE_PATH`` entry.
+    Only existing folders are returned.
+    """
+    import site
+    import sysconfig
+
+    out: list[Path] = []
+    for entry in os.environ.get("BID_WBC_PACKAGE_PATH", "").split(os.pathsep):
+        if entry:
+            out.append(Path(entry))
+    site_dirs = [sysconfig.get_paths().get("purelib"), sysconfig.get_paths().get("platlib")]
+    try:
+        site_dirs += site.getsitepackages()
+    except AttributeError:  # pragma: no cover - old virtualenv
+        pass
+    for folder in site_dirs:
+        if folder:
+            out.append(Path(folder) / "cmeel.prefix" / "share")
+    out.append(Path(sys.prefix) / "share")
+    for entry in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        if entry:
+            out.append(Path(entry) / "share")
+    for entry in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep):
+        if entry:
+            out.append(Path(entry))
+    unique: list[Path] = []
+    for folder in out:
+        if folder.is_dir() and folder.resolve() not in unique:
+            unique.append(folder.resolve())
+    return unique
+
+
+def find_package(package: str) -> Path | None:
+    """The folder of the installed package ``package`` (``<share>/<package>``), or None."""
+    for folder in package_share_dirs():
+        if (folder / package).is_dir():
+            return folder / package
+    return None
+
+
+def mesh_package_dirs(urdf_path: Path) -> list[Path]:
+    """Folders for Pinocchio's ``package_dirs`` (``package://pkg/rest`` is ``<dir>/pkg/rest``):
+    the URDF's folder and its parents, then :func:`package_share_dirs`."""
+    urdf_dir = Path(urdf_path).resolve().parent
+    return [urdf_dir, *urdf_dir.parents, *package_share_dirs()]
+
+
+def _urdf_file(value: object, toml_path: Path, source: str) -> tuple[str, Path]:
+    """``urdf`` of robot.toml: a path relative to robot.toml, or ``{ package, path }``."""
+    if isinstance(value, dict):
+        check_keys(value, {"package", "path"}, "urdf", source)
+        package, rel = value.get("package"), value.get("path")
+        if not isinstance(package, str) or not package or "/" in package:
+            raise ConfigError("urdf.package", package, "the name of an installed package (e.g. "
+                              "\"example-robot-data\": pip install example-robot-data)", source)
+        if not isinstance(rel, str) or not rel or Path(rel).is_absolute():
+            raise ConfigError("urdf.path", rel, "the URDF's path relative to the package folder",
+                              source)
+        folder = find_package(package)
+        if folder is None:
+            searched = ", ".join(map(str, package_share_dirs())) or "none"
+            raise ConfigError("urdf.package", package, "package not installed (not found as "
+                              f"<share>/{package} in: {searched}); for example-robot-data: "
+                              "pip install 'bid-wbc[robots]'", source)
+        urdf_path = (folder / rel).resolve()
+        if not urdf_path.is_file():
+            raise ConfigError("urdf.path", rel, f"no such file in package {package!r} "
+                              f"({urdf_path})", source)
+        return f"package://{package}/{rel}", urdf_path
+    if not isinstance(value, str) or not value:
+        raise ConfigError("urdf", value, "required: path of the URDF file, relative to robot.toml, "
+                          "or { package = \"...\", path = \"...\" }", source)
+    urdf_path = (toml_path.parent / value).resolve()
+    if not urdf_path.is_file():
+        raise ConfigError("urdf", value, f"no such file ({urdf_path})", source)
+    return value, urdf_path
+
+
+def _add_frames(model: pin.Model, table: dict, source: str) -> None:
+    """``[frames]``: fixed frames ``name = { parent, xyz, rpy }`` added to ``model`` (in order)."""
+    for name, spec in table.items():
+        field_name = f"frames.{name}"
+        if not isinstance(spec, dict):
+            raise ConfigError(field_name, spec, "a table { parent = \"link or frame\", xyz = [x, y, "
+                              "z] [m], rpy = [roll, pitch, yaw] [rad] }", source)
+        check_keys(spec, {"parent", "xyz", "rpy"}, field_name, source)
+        if model.existFrame(name):
+            raise ConfigError(field_name, spec, "a frame of that name already exists", source)
+        parent = spec.get("parent")
+        if not isinstance(parent, str) or not model.existFrame(parent):
+            frames = ", ".join(frame.name for frame in model.frames)
+            raise ConfigError(f"{field_name}.parent", parent, f"unknown frame; frames: {frames}",
+                              source)
+        offsets = []
+        for key in ("xyz", "rpy"):
+            entry = spec.get(key, [0.0, 0.0, 0.0])
+            if not isinstance(entry, list) or len(entry) != 3:
+                raise ConfigError(f"{field_name}.{key}", entry, "a list of 3 numbers", source)
+            offsets.append(np.array([finite_float(x, f"{field_name}.{key}[{i}]", source)
+                                     for i, x in enumerate(entry)]))
+        parent_id = model.getFrameId(parent)
+        parent_frame = model.frames[parent_id]
+        placement = parent_frame.placement * pin.SE3(pin.rpy.rpyToMatrix(offsets[1]), offsets[0])
+        model.addFrame(pin.Frame(name, parent_frame.parentJoint, parent_id, placement,
+                                 pin.FrameType.OP_FRAME))
 
 
 def _build_model(urdf_path: Path, root_joint: str, source: str) -> pin.Model:
@@ -414,7 +534,7 @@ def resolve_mesh(filename: str, urdf_path: Path) -> Path | None:
 
     ``package://pkg/rest`` is looked for in the URDF's folder and its parents: a folder named
     ``pkg`` (``<folder>/rest``), a sub-folder ``pkg`` (``<folder>/pkg/rest``), or ``rest`` itself
-    relative to the URDF's folder.
+    relative to the URDF's folder; then as ``<share>/pkg/rest`` in :func:`package_share_dirs`.
     """
     urdf_dir = Path(urdf_path).resolve().parent
     if filename.startswith("file://"):
@@ -426,6 +546,10 @@ def resolve_mesh(filename: str, urdf_path: Path) -> Path | None:
             if folder.name == package:
                 candidates.append(folder / rest)
             candidates.append(folder / package / rest)
+        for path in candidates:
+            if path.is_file():
+                return path.resolve()
+        candidates = [folder / package / rest for folder in package_share_dirs()]
     else:
         path = Path(filename)
         candidates = [path if path.is_absolute() else urdf_dir / path]
@@ -572,10 +696,22 @@ def inspect_urdf(urdf_path: Path, urdf_name: str | None = None, source: str | No
 
 # ============================================================================ contact points
 def _carrier_link(model: pin.Model, urdf: UrdfInfo, frame_name: str) -> str:
-    """The URDF link moved by the joint that carries ``frame_name`` (the foot's rigid body)."""
+    """The URDF link of the foot's rigid body that carries ``frame_name``: the nearest link with
+    collision geometry on the way from the frame up its parent frames to the link moved by the
+    frame's joint (a point foot on a fixed, massless link below the shank: that link), else the
+    link moved by the joint."""
     joint_name = model.names[model.frames[model.getFrameId(frame_name)].parentJoint]
     entry = urdf.joints.get(joint_name)
-    return entry[2] if entry is not None else urdf.root
+    carrier = entry[2] if entry is not None else urdf.root
+    frame_id = model.getFrameId(frame_name)
+    while True:
+        frame = model.frames[frame_id]
+        if frame.type == pin.FrameType.BODY and frame.name in urdf.links:
+            if frame.name == carrier or urdf.links[frame.name].n_collision:
+                return frame.name
+        if frame.parentFrame == frame_id or frame.parentJoint != model.frames[frame.parentFrame].parentJoint:
+            return carrier
+        frame_id = frame.parentFrame
 
 
 def _contact_points(model: pin.Model, urdf: UrdfInfo, contact_model: str,

@@ -38,4 +38,8 @@ def test_quick_start_is_two_commands():
     blocks = re.findall(r"```bash\n(.*?)```", quick, flags=re.S)
     commands = [line for block in blocks for line in block.splitlines() if line.strip()]
     assert len(commands) == 2, commands
-    assert "pip install -e '.[dev]'" in commands[0]
+    # the README installs what CI installs (the extras with the test dependencies and robots)
+    ci = (README.parent / ".ci" / "run").read_text()
+    extras = re.search(r"pip install -q -e '(\.\[[^\]]*\])'", ci).group(1)
+    assert extras == ".[dev,robots]"
+    assert f"pip install -e '{extras}'" in commands[0]

@@ -13,7 +13,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ConfigError
-from ..robot import RobotModel, load_robot
+from ..robot import RobotModel, load_robot, mesh_package_dirs
 from .scene import NodeState
 from .urdf import UrdfRobot
 
@@ -43,7 +43,7 @@ class RobotLayer:
     def setup(self, root_vis) -> None:
         """Send the robot's visual geometry under ``root_vis`` (the scene root)."""
         urdf = self.robot.urdf_path
-        self.urdf = UrdfRobot(root_vis, urdf, package_dirs=[urdf.parent, urdf.parent.parent],
+        self.urdf = UrdfRobot(root_vis, urdf, package_dirs=mesh_package_dirs(urdf),
                               root_joint=_root_joint(self.robot), name=ROBOT_KEY)
         if self.urdf.model.nq != self.robot.nq:
             raise ConfigError("robot", self.robot.name,

@@ -1,0 +1,55 @@
+"""Two-foot hopping in place with robots nobody here built (example-robot-data's G1 and Bolt):
+controllers/g1.toml and controllers/bolt.toml on MuJoCo, measured from the log's raw fields
+(tests/mb_measure.py).  Not asserted, because not reached yet (see docs/robots.md): the apex
+within 1 cm (G1: 16-20 mm low) and within 3 % (Bolt: 12-14 mm high) of the design."""
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+import mb_measure as mm
+from bid_wbc.robot import load_robot
+from bid_wbc.run import RunOptions, simulate
+from bid_wbc.scenario import JoystickSchedule, Scenario
+
+UPPER_BODY = ("waist", "shoulder", "elbow", "wrist")
+
+
+@functools.lru_cache(maxsize=None)
+def hop(robot: str, seconds: float):
+    scenario = Scenario(duration=seconds, joystick=JoystickSchedule.constant(0.0, 0.0, 0.0),
+                        name="hop")
+    return simulate(robot, scenario, RunOptions(robot=robot))
+
+
+def check_torques(log, robot):
+    limits = load_robot(robot).torque_limits
+    assert np.all(np.abs(log["tau"]) <= limits * (1 + 1e-9))
+
+
+def test_g1_hops_ten_times_within_its_limits():
+    result = hop("g1", 3.0)
+    log = result.log
+    assert result.summary["status"] == "ok"
+    assert len(mm.apexes(log)) >= 10
+    assert np.all(log["qp_status"] != 2), "a QP fell back"
+    check_torques(log, "g1")
+    assert max(mm.slips(log)) < 5e-3
+    assert mm.tilt_deg(log).max() < 5.0
+    robot = load_robot("g1")
+    upper = [i for i, name in enumerate(robot.actuated_joints) if name.startswith(
+        tuple(f"{side}{part}" for side in ("", "left_", "right_") for part in UPPER_BODY))]
+    assert len(upper) == 17
+    deviation = np.abs(log["q"][:, 7:] - robot.posture[7:])[:, upper].max()
+    assert deviation < 0.3  # the posture task holds the arms and waist (measured 0.23 rad)
+
+
+def test_bolt_hops_ten_times_without_falling_within_its_limits():
+    result = hop("bolt", 3.0)
+    log = result.log
+    assert result.summary["status"] == "ok"
+    assert len(mm.apexes(log)) >= 10
+    assert np.all(log["qp_status"] != 2)
+    check_torques(log, "bolt")
+    assert np.abs(log["tau"]).max() < 2.7  # the real actuators' ~2.7 N m, too (URDF: 1000)
