@@ -200,3 +200,20 @@ def test_urdf_in_a_package_and_frames_keys(tmp_path, monkeypatch):
         with pytest.raises(ConfigError) as info:
             load_robot(path)
         assert info.value.field == field, (field, str(info.value))
+
+
+def test_g1_html_recording_embeds_its_meshes(tmp_path):
+    """Meshcat draws the G1 with example-robot-data's meshes in a self-contained recording."""
+    import re
+
+    from bid_wbc.run import RunOptions, simulate
+    from bid_wbc.scenario import JoystickSchedule, Scenario
+    from bid_wbc.viz import write_html
+
+    scenario = Scenario(duration=0.1, joystick=JoystickSchedule.constant(0.0, 0.0, 0.0),
+                        name="short")
+    result = simulate("g1", scenario, RunOptions(robot="g1"))
+    page = write_html(result.log, tmp_path / "g1.html", mass=load_robot("g1").mass)
+    text = page.read_text()
+    assert page.stat().st_size > 5_000_000  # the STL meshes are in the page
+    assert not re.search(r"""(src|href)\s*=\s*["']https?://""", text)
