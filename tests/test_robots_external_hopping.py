@@ -1,7 +1,7 @@
 """Two-foot hopping in place with robots nobody here built (example-robot-data's G1 and Bolt):
 controllers/g1.toml and controllers/bolt.toml on MuJoCo, measured from the log's raw fields
-(tests/mb_measure.py).  Not asserted, because not reached yet (see docs/robots.md): the apex
-within 1 cm (G1: 16-20 mm low) and within 3 % (Bolt: 12-14 mm high) of the design."""
+(tests/mb_measure.py).  Not asserted, because not reached yet (see docs/robots.md): the G1's
+apex within 1 cm of the design (16-20 mm low)."""
 from __future__ import annotations
 
 import functools
@@ -53,3 +53,6 @@ def test_bolt_hops_ten_times_without_falling_within_its_limits():
     assert np.all(log["qp_status"] != 2)
     check_torques(log, "bolt")
     assert np.abs(log["tau"]).max() < 2.7  # the real actuators' ~2.7 N m, too (URDF: 1000)
+    heights = mm.apexes(log)
+    design = 0.39  # controllers/bolt.toml: z_floor + apex_height [m]
+    assert np.all(np.abs(heights[2:] - design) < 0.03 * design), heights  # from the 3rd hop
