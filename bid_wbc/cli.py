@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 from . import __version__
+from .config import GAITS
 from .errors import BidError
 
 EXIT_OK, EXIT_FELL, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
@@ -182,7 +183,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--robot", default="point_mass_biped",
                      help="robot name or robot.toml path [point_mass_biped]; a multibody robot "
                           "(contact model rigid_foot, e.g. biped3d) runs in MuJoCo")
-    run.add_argument("--gait", choices=("alternating", "two_feet"),
+    run.add_argument("--gait", choices=GAITS,
                      help="override the controller's template.gait: alternating single-leg "
                           "stances, or two_feet (both feet in each stance; multibody robots)")
     run.add_argument("--strict-qp", action="store_true",

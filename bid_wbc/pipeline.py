@@ -25,7 +25,7 @@ from .sim import PointMassBiped
 from .sim.plant import Measurement
 from .sim.point_mass import PointMassCommand
 from .template import Joystick, TemplateOutput
-from .tracking import DirectTracker, ProjectionTracker, WbcTracker
+from .tracking import DirectTracker, ProjectionTracker, WbcTracker, active_bits
 
 MAX_TILT = math.radians(60.0)  # a torso tilted further than this has fallen
 
@@ -81,7 +81,6 @@ class PointMassPipeline:
             self.tracker = WbcTracker(robot, wbc_settings(controller, strict_qp), params.mass,
                                       params.gravity)
         self._empty = np.zeros(0)
-        self._feet = np.array(feet, dtype=float)
 
     def log_fields(self) -> dict:
         return {}
@@ -135,14 +134,14 @@ class MultibodyPipeline:
         q0 = robot.configuration_from_com(com_pos)
         v0 = robot.velocity_from_com(com_vel)
         self.plant = MujocoPlant(robot, dt, q0, v0)
-        self.initial_feet = self.wbc_feet_at(q0, v0)
+        self.wbc.observe(q0, v0)
+        self.initial_feet = self.wbc.foot_positions()  # the template's first swing starts here
         self._limits = robot.torque_limits
         self._touched = np.zeros(2, dtype=bool)
         self._touch_time = np.zeros(2)
+        from .wbc.multibody import FootCommand, SwingReference
 
-    def wbc_feet_at(self, q, v) -> np.ndarray:
-        self.wbc.observe(q, v)
-        return self.wbc.foot_positions()
+        self._command_types = (FootCommand, SwingReference)
 
     def log_fields(self) -> dict:
         robot = self.robot
@@ -159,9 +158,7 @@ class MultibodyPipeline:
     def track(self, t: float, meas: Measurement, out: TemplateOutput, com_pos, com_vel,
               joystick: Joystick, yaw_rate: float) -> tuple[TickResult, np.ndarray]:
         """The joint torques for the tick at ``t`` [s], and the sole centres (2, 3) [m]."""
-        from .tracking import active_bits
-        from .wbc.multibody import FootCommand, SwingReference
-
+        FootCommand, SwingReference = self._command_types
         # a stance foot is a contact of the QP from its own touch-down on (with two feet, the
         # second may land a few ticks after the first); until then it keeps approaching its
         # target on the floor

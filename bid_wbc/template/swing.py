@@ -14,22 +14,16 @@ import numpy as np
 
 def swing_position(lift_pos: np.ndarray, target: np.ndarray, t_lift: float, t_land: float,
                    t: float, lift_height: float) -> np.ndarray:
-    """Swing-foot position (3,) [m] at time ``t`` [s] between lift-off and landing."""
-    duration = t_land - t_lift
-    s = 1.0 if duration <= 0.0 else min(max((t - t_lift) / duration, 0.0), 1.0)
-    blend = s * s * s * (10.0 + s * (-15.0 + 6.0 * s))  # minimum-jerk quintic
-    x0, y0, z0 = float(lift_pos[0]), float(lift_pos[1]), float(lift_pos[2])
-    x1, y1, z1 = float(target[0]), float(target[1]), float(target[2])
-    lift = 16.0 * lift_height * s * s * (1.0 - s) ** 2
-    return np.array((x0 + (x1 - x0) * blend, y0 + (y1 - y0) * blend,
-                     z0 + (z1 - z0) * blend + lift))
+    """Swing-foot position (3,) [m] at time ``t`` [s] between lift-off and landing (the
+    position of :func:`swing_state`)."""
+    return swing_state(lift_pos, target, t_lift, t_land, t, lift_height)[0]
 
 
 def swing_state(lift_pos: np.ndarray, target: np.ndarray, t_lift: float, t_land: float,
                 t: float, lift_height: float
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Swing-foot position [m], velocity [m/s] and acceleration [m/s^2] at time ``t`` [s]: the
-    spline of :func:`swing_position` and its analytic time derivatives for the current target
+    spline of the module docstring and its analytic time derivatives for the current target
     and landing time (not differences of positions: the target moves at every replan).
     Before lift-off and after landing the foot rests (zero velocity and acceleration)."""
     duration = t_land - t_lift

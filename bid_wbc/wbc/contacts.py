@@ -288,7 +288,3 @@ class FootContact(Contact):
         return ContactRows(self._jacobian, eq_vdot, self._eq_force, self._eq_rhs,
                            layout.accel_scale, self._in_force, self._in_lower, self._in_upper,
                            self._groups)
-
-    def fallback_force(self, f_leg_des: np.ndarray) -> tuple[np.ndarray, set[str]]:
-        """Force used when the QP fails: none [N] (the previous solution is reused instead)."""
-        return np.zeros(3 * self.n_points), set()
