@@ -20,6 +20,7 @@ from .log import LogBuffer, save_log
 from .scenario import Scenario, load_scenario
 from .pipeline import MultibodyPipeline, PointMassPipeline
 from .sim import ForceSchedule
+from .sim.faults import Faults
 from .template import BidPlanner, Joystick, planned_path
 from .validation import MAX_TICKS, check_max_ticks, check_run
 
@@ -37,7 +38,9 @@ class RunOptions:
     the paper); ``record_plan``: log the planned CoM path (``com_plan``) for viewers;
     ``strict_qp``: raise instead of using the QP fallback; ``gait``: overrides the
     controller's ``template.gait`` ("alternating" or "two_feet"); ``max_ticks``: the largest
-    run accepted, round(duration / dt) ticks (:data:`bid_wbc.validation.MAX_TICKS`).
+    run accepted, round(duration / dt) ticks (:data:`bid_wbc.validation.MAX_TICKS`);
+    ``faults``: the fault models between plant and controller (:class:`bid_wbc.sim.faults.Faults`,
+    none by default).
     """
 
     tracker: str = "qp"
@@ -47,9 +50,14 @@ class RunOptions:
     strict_qp: bool = False
     gait: str | None = None
     max_ticks: int = MAX_TICKS
+    faults: Faults = field(default_factory=Faults)
 
     def __post_init__(self) -> None:
         check_max_ticks(self.max_ticks)
+        if not isinstance(self.faults, Faults):
+            raise ConfigError("faults", self.faults, "a bid_wbc.sim.faults.Faults")
+        if self.faults.active:  # the loop does not apply them yet
+            raise ConfigError("faults", self.faults, "no fault model is implemented yet")
         if self.tracker not in TRACKERS:
             raise ConfigError("tracker", self.tracker, f"one of {', '.join(TRACKERS)}")
         if self.gait is not None and self.gait not in GAITS:
