@@ -51,6 +51,14 @@ LOG_FIELDS: dict[str, tuple[tuple[int, ...], type, str]] = {
 }
 
 
+FAULT_FIELDS: dict[str, tuple[tuple[int, ...], type, str]] = {
+    "com_pos_meas": ((3,), float, "CoM position the controller saw (runs with faults) [m]"),
+    "com_vel_meas": ((3,), float, "CoM velocity the controller saw (runs with faults) [m/s]"),
+}
+"""The fields a run with fault models adds (:mod:`bid_wbc.sim.faults`); ``com_pos``,
+``com_vel`` stay the true state."""
+
+
 def multibody_fields(nq: int, nv: int, n_actuated: int) -> dict[str, tuple]:
     """The fields a multibody run adds (same layout as :data:`LOG_FIELDS`)."""
     return {
@@ -99,8 +107,8 @@ class LogFormatError(BidError, ValueError):
 
 def all_fields(log: dict | None = None) -> dict[str, tuple]:
     """The field table of a log: :data:`LOG_FIELDS`, the multibody fields (widths ``None``,
-    set by the robot) and ``com_plan`` (P points)."""
-    fields = dict(LOG_FIELDS)
+    set by the robot), the fault fields and ``com_plan`` (P points)."""
+    fields = dict(LOG_FIELDS, **FAULT_FIELDS)
     fields.update({name: ((None,), dtype, text) for name, (_, dtype, text)
                    in multibody_fields(0, 0, 0).items() if name in ("q", "v", "tau")})
     fields.update({name: spec for name, spec in multibody_fields(0, 0, 0).items()

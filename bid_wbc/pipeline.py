@@ -9,7 +9,10 @@ that plant's command.
   sensed from the feet's contacts.
 
 Both offer ``plant``, ``sensed_contact``, :meth:`com_state`, :meth:`feet`, :meth:`track` and
-:meth:`fall_reason`; :func:`bid_wbc.run.simulate` is the one loop over them.
+:meth:`fall_reason`; :func:`bid_wbc.run.simulate` is the one loop over them.  For the fault
+models (:mod:`bid_wbc.sim.faults`) they also offer :meth:`shifted` (a measurement whose CoM
+state is off by given offsets), :meth:`true_com_state` and :meth:`true_feet`; the plant's mass
+is the template's times ``mass_scale``.
 """
 from __future__ import annotations
 
@@ -69,9 +72,10 @@ class PointMassPipeline:
     sensed_contact = False
 
     def __init__(self, controller: ControllerConfig, tracker: str, robot, com_pos, com_vel,
-                 feet: np.ndarray, dt: float, strict_qp: bool = False):
+                 feet: np.ndarray, dt: float, strict_qp: bool = False, mass_scale: float = 1.0):
         params = controller.template
-        self.plant = PointMassBiped(params.mass, params.gravity, com_pos, com_vel, feet, dt)
+        self.plant = PointMassBiped(params.mass * mass_scale, params.gravity, com_pos, com_vel,
+                                    feet, dt)
         if tracker == "direct":
             self.tracker = DirectTracker()
         elif tracker == "projection":
@@ -88,6 +92,20 @@ class PointMassPipeline:
     def com_state(self, meas: Measurement) -> tuple[np.ndarray, np.ndarray]:
         """The point mass measures its CoM directly (q, v of its translation root)."""
         return meas.q, meas.v
+
+    def shifted(self, meas: Measurement, pos_offset: np.ndarray,
+                vel_offset: np.ndarray) -> Measurement:
+        """``meas`` with its CoM position off by ``pos_offset`` [m] and its velocity by
+        ``vel_offset`` [m/s] (q, v are the CoM state)."""
+        return meas._replace(q=meas.q + pos_offset, v=meas.v + vel_offset)
+
+    def true_com_state(self, meas: Measurement) -> tuple[np.ndarray, np.ndarray]:
+        """The CoM state of an uncorrupted measurement [m], [m/s]."""
+        return meas.q, meas.v
+
+    def true_feet(self, feet: np.ndarray, pos_offset: np.ndarray) -> np.ndarray:
+        """Where the feet really are: the massless feet are where they were put."""
+        return feet
 
     def feet(self) -> np.ndarray | None:
         """Measured feet for the template's swing splines: None (the massless feet are where
@@ -112,7 +130,7 @@ class PointMassPipeline:
         return None
 
     def write_log(self, arrays: dict, k: int, meas: Measurement, tick: TickResult,
-                  meas_after: Measurement) -> None:
+                  meas_after: Measurement, applied: TickResult) -> None:
         return None
 
 
@@ -122,7 +140,7 @@ class MultibodyPipeline:
     sensed_contact = True
 
     def __init__(self, controller: ControllerConfig, robot, com_pos, com_vel, dt: float,
-                 strict_qp: bool = False):
+                 strict_qp: bool = False, mass_scale: float = 1.0):
         from .sim.mujoco_plant import MujocoPlant
         from .wbc.multibody import MultibodyController
 
@@ -133,7 +151,8 @@ class MultibodyPipeline:
                                        params.gravity)
         q0 = robot.configuration_from_com(com_pos)
         v0 = robot.velocity_from_com(com_vel)
-        self.plant = MujocoPlant(robot, dt, q0, v0)
+        self.plant = MujocoPlant(robot, dt, q0, v0, mass_scale=mass_scale)
+        self._truth = None  # Pinocchio data for the true CoM state (runs with faults only)
         self.wbc.observe(q0, v0)
         self.initial_feet = self.wbc.foot_positions()  # the template's first swing starts here
         self._limits = robot.torque_limits
@@ -150,6 +169,34 @@ class MultibodyPipeline:
     def com_state(self, meas: Measurement) -> tuple[np.ndarray, np.ndarray]:
         """CoM position [m] and velocity [m/s] from Pinocchio on the measured q, v."""
         return self.wbc.observe(meas.q, meas.v)
+
+    def shifted(self, meas: Measurement, pos_offset: np.ndarray,
+                vel_offset: np.ndarray) -> Measurement:
+        """``meas`` with the floating base moved by ``pos_offset`` [m] and its linear velocity
+        changed by ``vel_offset`` [m/s] (world frame): every body moves with it, so the CoM
+        state is off by exactly these offsets (and so are the feet, by ``pos_offset``)."""
+        import pinocchio as pin
+
+        q, v = meas.q.copy(), meas.v.copy()
+        q[:3] += pos_offset
+        rotation = pin.XYZQUATToSE3(q[:7]).rotation
+        v[:3] += rotation.T @ vel_offset  # the base's linear velocity is in the base frame
+        return meas._replace(q=q, v=v)
+
+    def true_com_state(self, meas: Measurement) -> tuple[np.ndarray, np.ndarray]:
+        """The CoM position [m] and velocity [m/s] of the true ``meas`` (Pinocchio, its own
+        data: the controller's observed state is not touched)."""
+        import pinocchio as pin
+
+        model = self.robot.model
+        if self._truth is None:
+            self._truth = model.createData()
+        com = pin.centerOfMass(model, self._truth, meas.q, meas.v)
+        return np.array(com), np.array(self._truth.vcom[0])
+
+    def true_feet(self, feet: np.ndarray, pos_offset: np.ndarray) -> np.ndarray:
+        """Where the feet really are: the measured ones moved back by the position offset."""
+        return feet - pos_offset
 
     def feet(self) -> np.ndarray:
         """(2, 3) sole centres at the observed state [m]."""
@@ -200,10 +247,12 @@ class MultibodyPipeline:
         return None
 
     def write_log(self, arrays: dict, k: int, meas: Measurement, tick: TickResult,
-                  meas_after: Measurement) -> None:
+                  meas_after: Measurement, applied: TickResult) -> None:
+        """Row ``k`` of the multibody fields: the true state, the torques ``applied`` (the
+        command of ``tick`` unless delayed), the QP's planned forces of ``tick``."""
         arrays["q"][k] = meas.q
         arrays["v"][k] = meas.v
-        arrays["tau"][k] = tick.tau
+        arrays["tau"][k] = applied.tau
         arrays["foot_contact"][k] = meas.foot_contact
         arrays["foot_force"][k] = meas_after.foot_force
         arrays["foot_force_qp"][k] = tick.foot_force

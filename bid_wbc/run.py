@@ -16,11 +16,11 @@ import numpy as np
 
 from .config import GAITS, ControllerConfig, load_controller
 from .errors import BidError, ConfigError, NoPlanError
-from .log import LogBuffer, save_log
+from .log import FAULT_FIELDS, LogBuffer, save_log
 from .scenario import Scenario, load_scenario
 from .pipeline import MultibodyPipeline, PointMassPipeline
 from .sim import ForceSchedule
-from .sim.faults import Faults
+from .sim.faults import DelayLine, Faults, MeasurementError, merge, reject_unimplemented
 from .template import BidPlanner, Joystick, planned_path
 from .validation import MAX_TICKS, check_max_ticks, check_run
 
@@ -40,7 +40,8 @@ class RunOptions:
     controller's ``template.gait`` ("alternating" or "two_feet"); ``max_ticks``: the largest
     run accepted, round(duration / dt) ticks (:data:`bid_wbc.validation.MAX_TICKS`);
     ``faults``: the fault models between plant and controller (:class:`bid_wbc.sim.faults.Faults`,
-    none by default).
+    none by default); each of its fields that is not the default overrides the scenario's
+    ``faults`` (:func:`run_faults`).  The floor change (``floor_height``) is not implemented yet.
     """
 
     tracker: str = "qp"
@@ -56,8 +57,7 @@ class RunOptions:
         check_max_ticks(self.max_ticks)
         if not isinstance(self.faults, Faults):
             raise ConfigError("faults", self.faults, "a bid_wbc.sim.faults.Faults")
-        if self.faults.active:  # the loop does not apply them yet
-            raise ConfigError("faults", self.faults, "no fault model is implemented yet")
+        reject_unimplemented(self.faults)
         if self.tracker not in TRACKERS:
             raise ConfigError("tracker", self.tracker, f"one of {', '.join(TRACKERS)}")
         if self.gait is not None and self.gait not in GAITS:
@@ -89,11 +89,19 @@ class RunResult:
         return out
 
 
+def run_faults(scenario: Scenario, options: RunOptions) -> Faults:
+    """The faults of a run: the scenario's, each field that ``options.faults`` sets (not the
+    default) replaced by the options' value."""
+    return merge(scenario.faults, options.faults)
+
+
 def make_pipeline(controller: ControllerConfig, scenario: Scenario, options: RunOptions,
-                  joystick: Joystick, com_pos: np.ndarray):
+                  joystick: Joystick, com_pos: np.ndarray, faults: Faults | None = None):
     """The template, and the plant with its tracker, for this run: the point mass for robots
-    with massless legs (or without the QP), MuJoCo for URDF robots with feet."""
+    with massless legs (or without the QP), MuJoCo for URDF robots with feet.  ``faults``: the
+    plant's mass is the template's times (1 + mass_error / 100)."""
     params = controller.template
+    mass_scale = 1.0 if faults is None else 1.0 + faults.mass_error / 100.0
     robot = None
     if options.tracker == "qp" or options.robot != RunOptions.robot:
         from .robot import load_robot
@@ -108,7 +116,7 @@ def make_pipeline(controller: ControllerConfig, scenario: Scenario, options: Run
             raise ConfigError("max_leg_length", options.max_leg_length,
                               "a point-mass option; a multibody robot's legs have their length")
         pipeline = MultibodyPipeline(controller, robot, com_pos, scenario.com_vel, scenario.dt,
-                                     options.strict_qp)
+                                     options.strict_qp, mass_scale)
         planner = BidPlanner(params, scenario.dt, joystick, foot_start=pipeline.initial_feet)
         return planner, pipeline
     if robot is not None and robot.contact_model != "massless_leg_point_foot":
@@ -121,7 +129,7 @@ def make_pipeline(controller: ControllerConfig, scenario: Scenario, options: Run
                           str(controller.path) if controller.path else None)
     planner = BidPlanner(params, scenario.dt, joystick)
     pipeline = PointMassPipeline(controller, options.tracker, robot, com_pos, scenario.com_vel,
-                                 planner.lift_pos, scenario.dt, options.strict_qp)
+                                 planner.lift_pos, scenario.dt, options.strict_qp, mass_scale)
     return planner, pipeline
 
 
@@ -137,6 +145,13 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
     at the floor, a non-finite value, the leg longer than its limit, the torso tilted over)
     ends the run with ``summary["status"] == "fell"`` and a reason; the log then holds the
     ticks before it.  ``on_tick(row)`` is called after each logged tick.
+
+    Fault models (:func:`run_faults`: the scenario's ``faults``, overridden by
+    ``options.faults``; see :mod:`bid_wbc.sim.faults`): the template and the tracker see the
+    CoM state with its noise and bias (logged as ``com_pos_meas``, ``com_vel_meas``; the log's
+    ``com_pos``, ``com_vel``, ``foot_pos`` stay true), the plant applies each command
+    ``delay_ticks`` ticks late (``f_leg``, ``tau``: what it applied; ``f_contact``: what the
+    tracker computed this tick) and has the mass error.  Without faults none of this runs.
 
     Before anything runs, :func:`bid_wbc.validation.check_run` rejects (ConfigError) a run of
     more than ``options.max_ticks`` ticks, a stance shorter than two ticks, an initial CoM below
@@ -161,13 +176,18 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
     com_pos = np.array(scenario.com_pos if scenario.com_pos is not None
                        else (0.0, 0.0, params.z_apex_des), dtype=float)
     joystick = Joystick(pos=com_pos[:2])
-    planner, pipeline = make_pipeline(controller, scenario, options, joystick, com_pos)
+    faults = run_faults(scenario, options)
+    planner, pipeline = make_pipeline(controller, scenario, options, joystick, com_pos, faults)
     plant = pipeline.plant
+    faulty = faults.active
+    sensor = MeasurementError(faults) if faulty else None
+    delay = DelayLine(faults.delay_ticks) if faulty else None
     sensed = pipeline.sensed_contact
     pushes = ForceSchedule(scenario.pushes)
     schedule = scenario.joystick
     plan_points = 5 * PLAN_POINTS_PER_SEGMENT if options.record_plan else 0
-    buf = LogBuffer(n_ticks, plan_points, pipeline.log_fields())
+    buf = LogBuffer(n_ticks, plan_points,
+                    dict(pipeline.log_fields(), **(FAULT_FIELDS if faulty else {})))
     a = buf.arrays
     status, reason, error = "ok", "", None
     stance_steps = 0
@@ -179,10 +199,20 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
         vx, vy, yaw_rate = schedule.at(t)
         joystick.command((vx, vy), yaw_rate)
         try:
-            com, com_vel = pipeline.com_state(meas)
-            out = planner.step(t, com, com_vel, meas.foot_contact if sensed else None,
+            if faulty:
+                true_pos, true_vel = pipeline.true_com_state(meas)
+                pos_offset, vel_offset = sensor.offsets()
+                seen = pipeline.shifted(meas, pos_offset, vel_offset)
+            else:
+                seen = meas
+            com, com_vel = pipeline.com_state(seen)
+            out = planner.step(t, com, com_vel, seen.foot_contact if sensed else None,
                                pipeline.feet())
-            tick, feet = pipeline.track(t, meas, out, com, com_vel, joystick, yaw_rate)
+            tick, feet = pipeline.track(t, seen, out, com, com_vel, joystick, yaw_rate)
+            if faulty:
+                feet = pipeline.true_feet(feet, pos_offset)
+            else:
+                true_pos, true_vel = com, com_vel
         except NoPlanError as exc:
             status, reason, error = "fell", f"t = {t:.3f} s: {exc.reason}", exc
             break
@@ -193,7 +223,7 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
             if out.t_stance == 0.0:
                 stance_steps += 1
             foot = feet[out.stance_leg] if len(out.stance_legs) == 1 else feet.mean(axis=0)
-            d = com - foot
+            d = true_pos - foot
             length = math.sqrt(d @ d)
             max_leg = max(max_leg, length)
             if options.max_leg_length is not None and length > options.max_leg_length:
@@ -208,8 +238,11 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
             break
 
         a["t"][k] = t
-        a["com_pos"][k] = com
-        a["com_vel"][k] = com_vel
+        a["com_pos"][k] = true_pos
+        a["com_vel"][k] = true_vel
+        if faulty:
+            a["com_pos_meas"][k] = com
+            a["com_vel_meas"][k] = com_vel
         a["phase"][k] = out.phase
         a["stance_leg"][k] = out.stance_leg
         a["foot_pos"][k] = feet
@@ -231,11 +264,12 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
             a["com_plan"][k] = planned_path(out, t, com, com_vel, params.gravity,
                                             PLAN_POINTS_PER_SEGMENT)
 
-        plant.step(tick.command, f_ext)
+        applied = delay.push(tick) if faulty else tick
+        plant.step(applied.command, f_ext)
         joystick.integrate(dt)
         meas_after = plant.measure()
-        a["f_leg"][k] = pipeline.applied_force(meas_after, tick)
-        pipeline.write_log(a, k, meas, tick, meas_after)
+        a["f_leg"][k] = pipeline.applied_force(meas_after, applied)
+        pipeline.write_log(a, k, meas, tick, meas_after, applied)
         buf.size = k + 1
         if on_tick is not None:
             on_tick(buf.row(k))
@@ -270,6 +304,7 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
         "controller": controller.name,
         "scenario": scenario.name,
         "options": asdict(options),
+        "faults": asdict(faults),
     }
     return RunResult(log, json_safe(summary), error)
 

@@ -21,10 +21,19 @@ initial state.  Loaded from TOML (``examples/scenarios/*.toml``)::
     com_pos = [0.0, 0.0, 1.1]
     com_vel = [0.0, 0.0, 0.0]
 
+    [faults]                             # optional; the keys and units of
+    com_pos_noise = 0.002                # bid_wbc.sim.faults.Faults (every one: no fault)
+    com_vel_bias = [0.05, 0.0, 0.0]
+    delay_ticks = 2
+    mass_error = 10.0                    # [%]
+    seed = 1
+
 Ranges: ``dt`` from :data:`MIN_DT` to 0.02 s and at most the duration; joystick speeds
 ``|vx|, |vy| <=`` :data:`MAX_SPEED` and yaw rates ``|yaw_rate| <=`` :data:`MAX_YAW_RATE`; a push
 ends after it starts and starts before the scenario's end.  The number of ticks a run may take
-is capped separately (:data:`bid_wbc.validation.MAX_TICKS`).
+is capped separately (:data:`bid_wbc.validation.MAX_TICKS`).  ``[faults]`` values are checked by
+:class:`~bid_wbc.sim.faults.Faults` (noise levels >= 0, biases 3 numbers, integers >= 0 for
+``delay_ticks``, ``floor_step`` and ``seed``, ``|mass_error| <= 90`` %).
 """
 from __future__ import annotations
 
@@ -35,6 +44,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ConfigError
+from .sim.faults import FIELDS as FAULT_FIELDS, Faults
 from .sim.perturbations import ForceWindow
 from .tomlio import check_keys, finite_float, number, read_toml, take_table
 
@@ -122,7 +132,8 @@ class JoystickSchedule:
 
 @dataclass(frozen=True)
 class Scenario:
-    """What a run does: ``duration`` [s], ``dt`` [s], joystick, pushes, initial CoM state."""
+    """What a run does: ``duration`` [s], ``dt`` [s], joystick, pushes, initial CoM state, and
+    the fault models between plant and controller (``faults``, none by default)."""
 
     duration: float = 12.0
     dt: float = 0.001
@@ -132,8 +143,11 @@ class Scenario:
     com_vel: tuple[float, float, float] = (0.0, 0.0, 0.0)
     name: str = "scenario"
     description: str = ""
+    faults: Faults = field(default_factory=Faults)
 
     def __post_init__(self) -> None:
+        if not isinstance(self.faults, Faults):
+            raise ConfigError("faults", self.faults, "a bid_wbc.sim.faults.Faults")
         finite_float(self.duration, "duration", minimum=0.0, strict_min=True)
         finite_float(self.dt, "dt", minimum=0.0, strict_min=True)
         if self.dt > self.duration:
@@ -178,8 +192,8 @@ def _vector3(value, field_name: str, source: str) -> tuple[float, float, float]:
 
 def scenario_from_dict(data: dict, source: str, name: str = "scenario") -> Scenario:
     """Validate a parsed scenario TOML document."""
-    check_keys(data, {"description", "duration", "dt", "joystick", "push", "initial"}, "scenario",
-               source)
+    check_keys(data, {"description", "duration", "dt", "joystick", "push", "initial", "faults"},
+               "scenario", source)
     duration = number(data, "duration", "", source, minimum=0.0, strict_min=True)
     dt = number(data, "dt", "", source, default=0.001, minimum=0.0, strict_min=True)
     joy = take_table(data, "joystick", source, required=False)
@@ -217,12 +231,24 @@ def scenario_from_dict(data: dict, source: str, name: str = "scenario") -> Scena
     description = data.get("description", "")
     if not isinstance(description, str):
         raise ConfigError("description", description, "must be a string", source)
+    faults = faults_from_table(take_table(data, "faults", source, required=False), source)
     try:
-            return Scenario(duration=duration, dt=dt, joystick=joystick, pushes=tuple(pushes),
-                        com_pos=com_pos, com_vel=com_vel, name=name, description=description)
+        return Scenario(duration=duration, dt=dt, joystick=joystick, pushes=tuple(pushes),
+                        com_pos=com_pos, com_vel=com_vel, name=name, description=description,
+                        faults=faults)
     except ConfigError as exc:
         if exc.source:
             raise
+        raise ConfigError(exc.field, exc.value, exc.allowed, source) from None
+
+
+def faults_from_table(table: dict, source: str | None = None) -> Faults:
+    """The ``[faults]`` table of a scenario (keys: the :class:`Faults` field names) as Faults;
+    an unknown key or a bad value is a ConfigError naming ``faults.<key>`` and the file."""
+    check_keys(table, set(FAULT_FIELDS), "faults", source)
+    try:
+        return Faults(**table)
+    except ConfigError as exc:
         raise ConfigError(exc.field, exc.value, exc.allowed, source) from None
 
 

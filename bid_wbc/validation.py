@@ -8,7 +8,8 @@ runs and before anything is written.
 * :func:`check_run`: the size of the run (at most ``RunOptions.max_ticks`` ticks, default
   :data:`MAX_TICKS`), the stance lasting at least two control periods, the initial CoM above
   the floor, a robot the loop can simulate and, with the QP, the ``[wbc]`` settings and the
-  template mass equal to the robot's.
+  template mass equal to the robot's; the run's faults (scenario and options) only those the
+  loop applies (no floor change yet).
 * :class:`Outputs`: ``--out DIR`` and ``--html FILE`` checked (and ``DIR`` created) before the
   run, written to temporary files and renamed into place only when all of them are complete;
   an error or Ctrl-C removes what was staged (and ``DIR`` when it was created for this run).
@@ -47,6 +48,15 @@ def check_run(controller, scenario, options) -> None:
         raise ConfigError("initial.com_pos", list(scenario.com_pos),
                           f"the CoM must start at or above the floor z = {params.z_floor:g} m")
     check_robot_runs(options, controller)
+    check_faults(scenario, options)
+
+
+def check_faults(scenario, options) -> None:
+    """The run's faults (the scenario's overridden by the options') must be ones the loop
+    applies: :func:`bid_wbc.sim.faults.reject_unimplemented`."""
+    from .sim.faults import merge, reject_unimplemented
+
+    reject_unimplemented(merge(scenario.faults, options.faults))
 
 
 def check_run_size(scenario, max_ticks: int) -> int:

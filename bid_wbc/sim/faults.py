@@ -15,11 +15,24 @@ loop.  The fields:
 * ``floor_height`` [m], ``floor_step``: from the ``floor_step``-th touch-down on (1: the first),
   the plant's floor is ``floor_height`` above the floor the template assumes (0 steps: never);
 * ``seed``: seeds the noise, so a run with faults is reproducible.
+
+How the loop (:func:`bid_wbc.run.simulate`) applies them: the plant and the log's ``com_pos``,
+``com_vel`` stay true; the template and the tracker see the corrupted CoM state, logged as
+``com_pos_meas``, ``com_vel_meas`` in runs with a fault.  Each tick draws six standard normals
+(position x, y, z, then velocity x, y, z) when a noise level is > 0, and scales them by the
+levels (so runs with the same seed and different levels share one noise sequence).  The
+floor change is not implemented yet (:func:`reject_unimplemented`).
+
+Runtime pieces: :class:`MeasurementError` (the per-tick CoM offsets) and :class:`DelayLine`
+(the command queue); :func:`merge` (a scenario's faults overridden by a run's).
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from collections import deque
+from dataclasses import dataclass, fields, replace
+
+import numpy as np
 
 from ..errors import ConfigError
 
@@ -76,3 +89,64 @@ class Faults:
         """True when any fault differs from the perfect loop (the seed alone is no fault)."""
         return any(getattr(self, f.name) != getattr(Faults, f.name)
                    for f in fields(self) if f.name != "seed")
+
+
+FIELDS = tuple(f.name for f in fields(Faults))
+"""The field names of :class:`Faults` (the keys of a scenario's ``[faults]`` table)."""
+
+
+def reject_unimplemented(faults: Faults, source: str | None = None) -> None:
+    """Raise a :class:`ConfigError` for a fault the loop does not apply yet: a non-zero
+    ``floor_height`` (the floor change)."""
+    if faults.floor_height != 0.0:
+        raise ConfigError("faults.floor_height", faults.floor_height,
+                          "the floor change is not implemented yet; only 0 is accepted", source)
+
+
+def merge(base: Faults, override: Faults) -> Faults:
+    """``base`` with every field of ``override`` that is not the default ("no fault", seed 0)
+    replacing it: a scenario's faults overridden by a run's."""
+    changes = {name: getattr(override, name) for name in FIELDS
+               if getattr(override, name) != getattr(Faults, name)}
+    return replace(base, **changes) if changes else base
+
+
+class MeasurementError:
+    """The error on the measured CoM state, tick by tick: bias plus white Gaussian noise.
+
+    :meth:`offsets` returns the position [m] and velocity [m/s] offsets (3,) of one tick; the
+    noise comes from ``numpy.random.default_rng(faults.seed)``, six standard normals a tick
+    (none when both noise levels are 0).
+    """
+
+    def __init__(self, faults: Faults):
+        self.pos_bias = np.array(faults.com_pos_bias, dtype=float)
+        self.vel_bias = np.array(faults.com_vel_bias, dtype=float)
+        self.pos_std = float(faults.com_pos_noise)
+        self.vel_std = float(faults.com_vel_noise)
+        self.noisy = self.pos_std > 0.0 or self.vel_std > 0.0
+        self.rng = np.random.default_rng(faults.seed)
+
+    def offsets(self) -> tuple[np.ndarray, np.ndarray]:
+        """(position offset [m], velocity offset [m/s]) of this tick, new arrays."""
+        if not self.noisy:
+            return self.pos_bias.copy(), self.vel_bias.copy()
+        normal = self.rng.standard_normal(6)
+        return (self.pos_bias + self.pos_std * normal[:3],
+                self.vel_bias + self.vel_std * normal[3:])
+
+
+class DelayLine:
+    """Control delay of ``ticks`` ticks: :meth:`push` takes the command computed this tick and
+    returns the one the plant applies, computed ``ticks`` ticks earlier (the first command
+    until there is one that old).  The pushed commands must not be changed afterwards."""
+
+    def __init__(self, ticks: int):
+        if isinstance(ticks, bool) or not isinstance(ticks, int) or ticks < 0:
+            raise ConfigError("faults.delay_ticks", ticks, "an integer >= 0")
+        self._queue: deque = deque(maxlen=ticks + 1)
+
+    def push(self, command):
+        """Queue ``command``; return the command to apply now."""
+        self._queue.append(command)
+        return self._queue[0]

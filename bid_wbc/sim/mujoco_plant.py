@@ -33,6 +33,16 @@ if mujoco.get_mju_user_warning() is None:
     mujoco.set_mju_user_warning(_keep_warning)
 
 
+def scale_masses(model: mujoco.MjModel, data: mujoco.MjData, factor: float) -> None:
+    """Multiply every body's mass [kg] and rotational inertia [kg m^2] by ``factor`` (> 0) and
+    recompute the model's derived constants (subtree masses, ...)."""
+    if not (np.isfinite(factor) and factor > 0):
+        raise ConfigError("mass_scale", factor, "a finite factor > 0")
+    model.body_mass[:] *= factor
+    model.body_inertia[:] *= factor
+    mujoco.mj_setConst(model, data)
+
+
 class MujocoPlant:
     """MuJoCo simulation of ``robot`` stepped once per control period ``dt`` [s].
 
@@ -41,6 +51,8 @@ class MujocoPlant:
         dt: control period [s], a whole multiple of ``robot.mujoco.timestep``.
         q0: (nq,) initial Pinocchio configuration.
         v0: (nv,) initial Pinocchio velocity (default zero).
+        mass_scale: every body's mass and rotational inertia is the URDF's times this factor
+            (> 0; a mass error of the plant: the CoM of each body stays where it is).
 
     Attributes:
         dt: control period [s].
@@ -49,11 +61,14 @@ class MujocoPlant:
         state_map: the :class:`~bid_wbc.sim.mujoco_model.StateMap` (q, v) <-> (qpos, qvel).
     """
 
-    def __init__(self, robot: RobotModel, dt: float, q0: np.ndarray, v0: np.ndarray | None = None):
+    def __init__(self, robot: RobotModel, dt: float, q0: np.ndarray, v0: np.ndarray | None = None,
+                 mass_scale: float = 1.0):
         self.robot = robot
         self.dt = float(dt)
         self.model, self.substeps = build_mujoco_model(robot, dt)
         self.data = mujoco.MjData(self.model)
+        if mass_scale != 1.0:
+            scale_masses(self.model, self.data, mass_scale)
         self.diverged: str | None = None  # why MuJoCo's integration failed, once it has
         self.state_map = StateMap(robot, self.model)
         model = self.model
