@@ -83,6 +83,18 @@ def _number(option: str, positive: bool = False, limit: float | None = None):
     return convert
 
 
+def _std(option: str):
+    """argparse type: a standard deviation, a finite float >= 0 (errors echo what was typed)."""
+    number = _number(option)
+
+    def convert(text: str) -> float:
+        value = number(text)
+        if value < 0:
+            raise UsageError(f"{option} = {text!r}: a standard deviation must be >= 0")
+        return value
+    return convert
+
+
 def _count(option: str, minimum: int = 1):
     """argparse type: an integer >= ``minimum``."""
     def convert(text: str) -> int:
@@ -192,6 +204,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="simulator leg-length limit [m] (default: none)")
     run.add_argument("--max-ticks", type=_count("--max-ticks"),
                      help=f"largest run accepted, duration / dt ticks [{MAX_TICKS:,}]")
+    _add_fault_options(run)
     run.add_argument("--out", metavar="DIR",
                      help="write DIR/log.npz and DIR/summary.json (DIR is created)")
     run.add_argument("--view", action="store_true", help="stream the run into Meshcat in real time")
@@ -238,6 +251,64 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+FAULT_OPTIONS = {  # Faults field -> its `bid-wbc run` option
+    "com_pos_noise": "--com-pos-noise", "com_vel_noise": "--com-vel-noise",
+    "com_pos_bias": "--com-pos-bias", "com_vel_bias": "--com-vel-bias",
+    "delay_ticks": "--delay-ticks", "mass_error": "--mass-error", "seed": "--seed",
+}
+
+
+def _add_fault_options(run: argparse.ArgumentParser) -> None:
+    """The fault-model options of ``bid-wbc run`` (:class:`bid_wbc.sim.faults.Faults`); each
+    overrides the scenario's ``[faults]`` value."""
+    from .sim.faults import MAX_MASS_ERROR
+
+    group = run.add_argument_group(
+        "fault models", "between plant and controller; each overrides the scenario's [faults] "
+        "value (default: none)")
+    group.add_argument("--com-pos-noise", type=_std("--com-pos-noise"), metavar="STD",
+                       help="std of white noise on each axis of the measured CoM position [m]")
+    group.add_argument("--com-vel-noise", type=_std("--com-vel-noise"), metavar="STD",
+                       help="std of white noise on each axis of the measured CoM velocity [m/s]")
+    group.add_argument("--com-pos-bias", metavar="X,Y,Z",
+                       help="constant offset of the measured CoM position [m]")
+    group.add_argument("--com-vel-bias", metavar="VX,VY,VZ",
+                       help="constant offset of the measured CoM velocity [m/s]")
+    group.add_argument("--delay-ticks", type=_count("--delay-ticks", minimum=0), metavar="N",
+                       help="control delay: the plant applies each command N ticks late")
+    group.add_argument("--mass-error", type=_number("--mass-error", limit=MAX_MASS_ERROR),
+                       metavar="PCT", help="plant mass = template mass x (1 + PCT / 100), "
+                                           f"|PCT| <= {MAX_MASS_ERROR:g}")
+    group.add_argument("--seed", type=_count("--seed", minimum=0), metavar="N",
+                       help="seed of the noise [the scenario's, else 0]")
+
+
+def _faults_from_args(args, scenario):
+    """The scenario with the fault options applied, and those options as given (for the
+    summary's ``overrides``); a bad value is a UsageError naming the option."""
+    from dataclasses import replace
+
+    from .errors import ConfigError
+
+    given = {name: getattr(args, name) for name in FAULT_OPTIONS
+             if getattr(args, name) is not None}
+    if not given:
+        return scenario, {}
+    changes = dict(given)
+    for name in ("com_pos_bias", "com_vel_bias"):
+        if name in changes:
+            changes[name] = tuple(_floats(changes[name], 3, FAULT_OPTIONS[name]))
+    try:
+        faults = replace(scenario.faults, **changes)
+    except ConfigError as exc:
+        name = exc.field.removeprefix("faults.")
+        option = FAULT_OPTIONS.get(name)
+        if option is None:
+            raise
+        raise UsageError(f"{option} = {str(given[name])!r}: {exc.allowed}") from None
+    return scenario.with_overrides(faults=faults), given
+
+
 # --------------------------------------------------------------------------- run
 def _scenario_from_args(args):
     """The scenario with the command line's overrides, and those overrides (for the summary).
@@ -276,6 +347,9 @@ def _scenario_from_args(args):
     if changes:
         scenario = scenario.with_overrides(**changes)
     check_push_windows(pushes, scenario.duration, "--push")
+    scenario, fault_overrides = _faults_from_args(args, scenario)
+    if fault_overrides:
+        overrides["faults"] = fault_overrides
     return scenario, overrides
 
 
@@ -422,6 +496,9 @@ def _print_summary(args, controller, summary: dict, tracker: str, multibody: boo
     """The two summary lines of ``bid-wbc run`` (without ``--json``)."""
     gait = args.gait or controller.template.gait
     how = f"{tracker} on {args.robot} in MuJoCo, {gait} gait" if multibody else tracker
+    faults = _fault_note(summary.get("faults") or {})
+    if faults:
+        how += f", faults: {faults}"
     print(f"{summary['status']}: {summary['scenario']} with {summary['controller']} "
           f"({how}), {summary['duration']:.2f} s in {_plural(summary['ticks'], 'tick')}, "
           f"{_plural(summary['steps'], 'stance' if multibody else 'step')}, "
@@ -432,6 +509,19 @@ def _print_summary(args, controller, summary: dict, tracker: str, multibody: boo
     print(f"computed at {rate:,.0f} ticks/s"
           + (f"; wrote {args.out}/log.npz and summary.json" if args.out else "")
           + (f"; wrote {args.html}" if args.html else ""))
+
+
+def _fault_note(faults: dict) -> str:
+    """The summary's faults that are set, as ``name=value`` (empty without faults)."""
+    from .sim.faults import Faults
+
+    default = Faults()
+    changed = [f"{name}={value}" for name, value in faults.items()
+               if name != "seed" and value != getattr(default, name)
+               and value != list(getattr(default, name, ()) or ())]
+    if changed and faults.get("seed"):
+        changed.append(f"seed={faults['seed']}")
+    return " ".join(changed)
 
 
 # --------------------------------------------------------------------------- view
