@@ -515,10 +515,12 @@ def _fault_note(faults: dict) -> str:
     """The summary's faults that are set, as ``name=value`` (empty without faults)."""
     from .sim.faults import Faults
 
+    def plain(value):  # the summary holds lists where Faults holds tuples
+        return list(value) if isinstance(value, (list, tuple)) else value
+
     default = Faults()
     changed = [f"{name}={value}" for name, value in faults.items()
-               if name != "seed" and value != getattr(default, name)
-               and value != list(getattr(default, name, ()) or ())]
+               if name != "seed" and plain(value) != plain(getattr(default, name, None))]
     if changed and faults.get("seed"):
         changed.append(f"seed={faults['seed']}")
     return " ".join(changed)

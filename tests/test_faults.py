@@ -385,3 +385,32 @@ def test_multibody_plant_mass_and_measurement_error():
     for k in range(3):
         np.testing.assert_array_equal(log["tau"][k], undelayed["tau"][0])
     assert not np.array_equal(undelayed["tau"][1], undelayed["tau"][0])
+
+
+def test_random_fault_options_keep_the_cli_contract(tmp_path, capsys):
+    """Seeded random fault options, valid and not, extreme levels included: exit 0 or 1 with a
+    strict-JSON summary, or 2 with one line; never a traceback."""
+    rng = np.random.default_rng(20261216)
+    values = {
+        "--com-pos-noise": ["0", "0.001", "0.05", "1e308", "-0.1", "nan", "x"],
+        "--com-vel-noise": ["0", "0.01", "1e5", "1e308", "-1", "inf"],
+        "--com-pos-bias": ["0,0,0", "0.01,-0.01,0.02", "0,0,-5", "0,0,1e308", "1,2", "a,b,c"],
+        "--com-vel-bias": ["0.1,0,0", "-1e300,0,0", "0,0,nan", "1,2,3,4"],
+        "--delay-ticks": ["0", "1", "5", "1000000000", "-1", "2.5"],
+        "--mass-error": ["0", "-90", "90", "12.5", "90.1", "-1e9"],
+        "--seed": ["0", "7", "4294967296", "-3", "z"],
+    }
+    for case in range(25):
+        argv = ["run", "--duration", "0.05", "--json", "--no-qp" if case % 3 else "--no-projection"]
+        for option, choices in values.items():
+            if rng.random() < 0.5:
+                argv += [option, str(rng.choice(choices))]
+        status = main(argv)
+        captured = capsys.readouterr()
+        assert status in (0, 1, 2), argv
+        if status == 2:
+            assert len(captured.err.strip().splitlines()) == 1, (argv, captured.err)
+            assert captured.out == ""
+        else:
+            summary = json.loads(captured.out)
+            assert summary["status"] == ("ok" if status == 0 else "fell"), argv
