@@ -181,7 +181,7 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
     plant = pipeline.plant
     faulty = faults.active
     sensor = MeasurementError(faults) if faulty else None
-    delay = DelayLine(faults.delay_ticks) if faulty else None
+    delay = DelayLine(faults.delay_ticks, horizon=n_ticks) if faulty else None
     sensed = pipeline.sensed_contact
     pushes = ForceSchedule(scenario.pushes)
     schedule = scenario.joystick

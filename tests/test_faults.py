@@ -109,6 +109,12 @@ def test_delay_line_returns_the_command_d_ticks_old():
     assert [line.push(k) for k in range(8)] == [0, 0, 0, 0, 1, 2, 3, 4]
     identity = DelayLine(0)
     assert [identity.push(k) for k in range(4)] == [0, 1, 2, 3]
+    bounded = DelayLine(3, horizon=8)  # the same commands, the last 3 never kept
+    assert [bounded.push(k) for k in range(8)] == [0, 0, 0, 0, 1, 2, 3, 4]
+    assert len(bounded._pending) == 0
+    longer_than_the_run = DelayLine(10**9, horizon=5)
+    assert [longer_than_the_run.push(k) for k in range(5)] == [0] * 5
+    assert len(longer_than_the_run._pending) == 0
 
 
 @pytest.mark.parametrize("ticks", [1, 3])

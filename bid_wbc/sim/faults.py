@@ -139,14 +139,29 @@ class MeasurementError:
 class DelayLine:
     """Control delay of ``ticks`` ticks: :meth:`push` takes the command computed this tick and
     returns the one the plant applies, computed ``ticks`` ticks earlier (the first command
-    until there is one that old).  The pushed commands must not be changed afterwards."""
+    until there is one that old).  The pushed commands must not be changed afterwards.
 
-    def __init__(self, ticks: int):
+    ``horizon``: the number of ticks of the run, when known; a command that would be applied
+    at or after it is not kept (a delay longer than the run holds only the first command).
+    """
+
+    def __init__(self, ticks: int, horizon: int | None = None):
         if isinstance(ticks, bool) or not isinstance(ticks, int) or ticks < 0:
             raise ConfigError("faults.delay_ticks", ticks, "an integer >= 0")
-        self._queue: deque = deque(maxlen=ticks + 1)
+        self.ticks = ticks
+        self._horizon = horizon
+        self._pending: deque = deque()
+        self._first = None
+        self._count = 0
 
     def push(self, command):
         """Queue ``command``; return the command to apply now."""
-        self._queue.append(command)
-        return self._queue[0]
+        k = self._count
+        self._count += 1
+        if k == 0:
+            self._first = command
+        if self._horizon is None or k + self.ticks < self._horizon:
+            self._pending.append(command)  # applied at tick k + ticks
+        if k < self.ticks:
+            return self._first
+        return self._pending.popleft()
