@@ -17,6 +17,8 @@ A controller file ``controllers/<name>.toml`` holds::
     gait = "alternating"     # or "two_feet": both feet are the stance (multibody robots)
     foot_spacing = 0.2       # two_feet: lateral distance between the feet [m]
     min_flight_time = 0.05   # sensed touch-down (multibody): ignored before this flight time [s]
+    replan_stance = false    # replan the rest of each stance every tick (Sec. III-F), see
+                             # bid_wbc.template.replan
 
     [wbc]                    # whole-body QP settings, read by bid_wbc.wbc
 """
@@ -52,6 +54,7 @@ class TemplateParams:
     gait: str = "alternating"
     foot_spacing: float = 0.2
     min_flight_time: float = 0.05
+    replan_stance: bool = False
     source: str | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
@@ -90,6 +93,9 @@ class TemplateParams:
         for name in ("foot_spacing", "min_flight_time"):
             if not getattr(self, name) >= 0:
                 raise ConfigError(f"template.{name}", getattr(self, name), "must be >= 0", src)
+        if not isinstance(self.replan_stance, bool):
+            raise ConfigError("template.replan_stance", self.replan_stance,
+                              "must be true or false", src)
         if self.first_stance_leg not in LEGS:
             raise ConfigError("template.first_stance_leg", self.first_stance_leg,
                               f"one of {', '.join(LEGS)}", src)
@@ -128,8 +134,8 @@ _REQUIRED = ("mass", "apex_height", "touchdown_height", "stance_time", "sway_off
 
 def template_from_table(table: dict, source: str | None = None) -> TemplateParams:
     """Validate a ``[template]`` table and build :class:`TemplateParams`."""
-    check_keys(table, set(_FLOAT_KEYS) | {"cmp_nodes", "first_stance_leg", "gait"}, "template",
-               source)
+    check_keys(table, set(_FLOAT_KEYS) | {"cmp_nodes", "first_stance_leg", "gait", "replan_stance"},
+               "template", source)
     defaults = TemplateParams()
     values: dict[str, Any] = {}
     for key, bounds in _FLOAT_KEYS.items():
@@ -145,6 +151,7 @@ def template_from_table(table: dict, source: str | None = None) -> TemplateParam
     leg = table.get("first_stance_leg", defaults.first_stance_leg)
     values["first_stance_leg"] = leg
     values["gait"] = table.get("gait", defaults.gait)
+    values["replan_stance"] = table.get("replan_stance", defaults.replan_stance)
     return TemplateParams(source=source, **values)
 
 

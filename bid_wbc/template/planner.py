@@ -20,6 +20,7 @@ from .flight import predict_touchdown, touchdown_height
 from .horizontal import CmpNodes
 from .phase import Phase, PhaseMachine, other_leg
 from .polynomials import position_rows
+from .replan import expected_state, push_only, replan_stance, replanning
 from .stance import StancePlan, plan_stance
 from .steering import LEFT, RIGHT, Joystick
 from .swing import swing_state
@@ -88,6 +89,7 @@ class BidPlanner:
         self.lift_pos = np.array(foot_start, dtype=float).reshape(2, 3)
         self.lift_time = np.array([t0, t0])
         self._td_target: np.ndarray | None = None
+        self._expected: tuple[np.ndarray, np.ndarray] | None = None  # replan_stance: see replan
 
     def _foot_offset(self, leg: int) -> np.ndarray:
         """Two-foot gait: offset of the foot of ``leg`` from the stance point, along the
@@ -174,10 +176,17 @@ class BidPlanner:
                 self.stance = self._plan(machine.next_leg, t, com_pos, com_vel, t)
 
         if machine.phase is Phase.STANCE:
-            stance = self.stance
             t_s = machine.t_stance
+            replan = p.replan_stance and replanning(t_s, p.stance_time, self.dt)
+            if replan:
+                self.stance = replan_stance(self.stance, t_s, com_pos, com_vel, self._expected)
+            stance = self.stance
             t_end = min(t_s + self.dt, p.stance_time)
-            f_com = p.mass * stance.mean_com_acceleration(t_s, t_end, self.dt)
+            acc = stance.mean_com_acceleration(t_s, t_end, self.dt)
+            f_com = p.mass * acc
+            if p.replan_stance:
+                self._expected = expected_state(com_pos, com_vel, acc, self.dt)
+                f_com = push_only(f_com, self.gravity_force)
             first = self._next_after(stance, t)
             second = self._next_after(first, t)
         else:
