@@ -27,6 +27,7 @@ __all__ = ["reproduce", "Settings", "REQUIRED_KEYS"]
 
 REQUIRED_KEYS = (
     "lateral_force_survived_N", "lateral_leg_length_max_m", "downward_force_limit_N",
+    "downward_force_limit_replan_N",
     "cmp_first_stance_mm", "cmp_steady_mm", "speed_force_unchanged_up_to_mps",
     "limit_cycle_distance_mm", "loop_ticks_per_s", "loop_qp_ticks_per_s",
 )
@@ -64,7 +65,7 @@ quick variant (short runs, few speeds, coarse bisections) in about 15 s.
 
 def _task_count(settings: Settings) -> int:
     count = 1 + 1 + 4  # fig7, fig8, fig9 (unperturbed + three axes)
-    count += 1 + (1 if settings.down_speeds else 0) + 2  # downward, sweep, lateral, leg limit
+    count += 2 + (1 if settings.down_speeds else 0) + 2  # downward (twice), sweep, lateral, leg limit
     count += 3 + 1  # speeds (grid, threshold grid, analysis), fig12
     count += (1 if settings.qp_crosscheck else 0) + 1 + 1  # QP cross-check, bench, table
     return count
@@ -90,6 +91,8 @@ def reproduce(out_dir: str | Path, quick: bool = False, progress: bool = True,
     lim = sections["limits"] = Section()
     step(bar, f"downward limit at {settings.limit_speed:g} m/s (bisection)",
          lambda: limits.run_downward(settings, lim))
+    step(bar, f"downward limit at {settings.limit_speed:g} m/s, stance replanning (bisection)",
+         lambda: limits.run_downward_replan(settings, lim))
     if settings.down_speeds:
         step(bar, "downward limit at " + ", ".join(f"{v:g}" for v in settings.down_speeds) + " m/s",
              lambda: limits.run_downward_sweep(settings, lim))
@@ -98,6 +101,7 @@ def reproduce(out_dir: str | Path, quick: bool = False, progress: bool = True,
     step(bar, f"lateral limit with a {settings.leg_limit:g} m leg (bisection)",
          lambda: limits.run_lateral_leg_limit(settings, lim))
     limits.finish_downward(settings, lim)
+    limits.finish_downward_replan(settings, lim)
     limits.finish_lateral(settings, lim)
 
     sections["speeds"] = speeds.run(settings, out, bar)

@@ -51,6 +51,7 @@ class Settings:
     down_tol: float = 1.0
     down_speeds: tuple[float, ...] = (0.0, 2.0, 3.0)  # extra speeds of the downward limit
     down_speed_tol: float = 5.0
+    down_replan_bracket: tuple[float, float] = (500.0, 3000.0)  # with template.replan_stance
     lateral_bound: float = 100_000.0
     lateral_paper: float = 10_000.0
     lateral_tol: float = 100.0
@@ -79,6 +80,7 @@ class Settings:
         return cls(quick=True, fig7_duration=4.0, fig8_duration=4.0, fig9_duration=6.0,
                    fig9_push=(2.0, 4.0), limit_duration=6.0, limit_push=(1.0, 5.0),
                    down_bracket=(500.0, 1100.0), down_tol=40.0, down_speeds=(),
+                   down_replan_bracket=(500.0, 3000.0),
                    lateral_tol=25_000.0, onset_scan=0, leg_limit_bracket=(0.0, 800.0), leg_limit_tol=100.0,
                    figure_speeds=(0.0, 5.0, 10.0, 15.0), threshold_speeds=(20.0, 25.0),
                    threshold_refine=0.0, speed_duration=2.0, fig12_duration=3.0,
@@ -175,12 +177,17 @@ def step(progress: Progress | None, label: str, work):
         return work()
 
 
-def paper_controller(sway_offset: float | None = None) -> ControllerConfig:
-    """The paper's controller, optionally with another sway offset Delta x_com,TD [m]."""
+def paper_controller(sway_offset: float | None = None,
+                     replan_stance: bool = False) -> ControllerConfig:
+    """The paper's controller, optionally with another sway offset Delta x_com,TD [m] and with
+    stance replanning (``template.replan_stance``, off in the paper)."""
     cfg = load_controller("paper")
-    if sway_offset is None:
+    if sway_offset is None and not replan_stance:
         return cfg
-    return replace(cfg, template=replace(cfg.template, sway_offset=float(sway_offset)))
+    changes = {"replan_stance": True} if replan_stance else {}
+    if sway_offset is not None:
+        changes["sway_offset"] = float(sway_offset)
+    return replace(cfg, template=replace(cfg.template, **changes))
 
 
 def constant_run(speed: float, duration: float, push: tuple[float, float, float] | None = None,

@@ -4,7 +4,9 @@ bisection on survive / fall.
 Setting (documented in docs/reproduction.md): the Fig. 9 runs, i.e. a 12 s run at a constant
 joystick speed of 1 m/s from rest, the force acting from 4 s to 8 s, projection (29), no
 leg-length limit (as in the paper).  "Survived" = the run ends with ``status == "ok"``.  The
-lateral force points in -y (the sign of Fig. 9); the downward force in -z.
+lateral force points in -y (the sign of Fig. 9); the downward force in -z.  The downward limit
+is also bisected with stance replanning (``template.replan_stance``, an option of Sec. III-F
+that the paper's runs do not use).
 """
 from __future__ import annotations
 
@@ -12,19 +14,23 @@ from typing import Callable
 
 import numpy as np
 
+from ..config import ControllerConfig
+
 from ..analysis import phase_intervals
-from .common import Section, Settings, constant_run, metric
+from .common import Section, Settings, constant_run, metric, paper_controller
 
 STRIDE = 0.436  # [s] one step of the paper's gait (stance 0.15 s + flight), for the onset scan
 
 
 def probe(force_vector: Callable[[float], tuple[float, float, float]], settings: Settings,
-          speed: float | None = None, max_leg_length: float | None = None) -> Callable[[float], dict]:
-    """A function force [N] -> record of one run (status, leg length, lowest CoM)."""
+          speed: float | None = None, max_leg_length: float | None = None,
+          controller: ControllerConfig | None = None) -> Callable[[float], dict]:
+    """A function force [N] -> record of one run (status, leg length, lowest CoM); ``controller``
+    defaults to the paper's."""
     def run_one(force: float) -> dict:
         result = constant_run(settings.limit_speed if speed is None else speed,
                               settings.limit_duration, force_vector(force), settings.limit_push,
-                              max_leg_length=max_leg_length)
+                              max_leg_length=max_leg_length, controller=controller)
         log = result.log
         return {"force_N": float(force), "survived": result.summary["status"] == "ok",
                 "reason": result.summary["reason"],
@@ -75,6 +81,13 @@ def run_downward(settings: Settings, section: Section) -> None:
                                          settings.down_tol)
 
 
+def run_downward_replan(settings: Settings, section: Section) -> None:
+    """The downward limit at the Fig. 9 speed with stance replanning, into ``section.details``."""
+    section.details["downward_replan"] = bisect(
+        probe(downward, settings, controller=paper_controller(replan_stance=True)),
+        *settings.down_replan_bracket, settings.down_tol)
+
+
 def run_downward_sweep(settings: Settings, section: Section) -> None:
     """The downward limit at the extra speeds (coarser), into ``section.details``."""
     sweep = section.details.setdefault("downward_speed_sweep", {})
@@ -105,6 +118,24 @@ def finish_downward(settings: Settings, section: Section) -> None:
         "until the CoM reaches the floor, the paper's failure mode ('it would finally collide "
         "with the ground'); the model has no minimum leg length. We do not know the paper's "
         "speed or push timing, which move the limit.")
+
+
+def finish_downward_replan(settings: Settings, section: Section) -> None:
+    res, plain_limit = section.details["downward_replan"], section.details["downward"]["limit_N"]
+    flags = (" (the bracket's upper end survived: the limit is higher)" if res["survived_bound"]
+             else " (the bracket's lower end fell: the limit is lower)" if res["below_bracket"] else "")
+    section.metrics["downward_force_limit_replan_N"] = metric(
+        res["limit_N"], None, "N", "Sec. III-F (extra)",
+        "as downward_force_limit_N with template.replan_stance = true: every stance tick replans "
+        "the rest of the stance from the measured state to the take-off state of the touch-down "
+        f"plan (bisection to {res.get('resolution_N', 0):.0f} N on [{settings.down_replan_bracket[0]:.0f}, "
+        f"{settings.down_replan_bracket[1]:.0f}] N)",
+        f"{res['limit_N'] / plain_limit:.2f} x the limit without replanning{flags}. The paper "
+        "names stance replanning as an option (Sec. III-F) and gives no number for it. Without "
+        "replanning the stance plays back a plan that knows nothing of the push, so each stance "
+        "takes off slower than planned; with it the stance reaches the planned take-off up to its "
+        "last ticks (frozen) and the CoM still sinks from the push in flight "
+        f"(lowest CoM at the limit {res['limit_run']['min_com_height_m']:.2f} m).")
 
 
 def stance_leg_lengths(log: dict) -> tuple[np.ndarray, np.ndarray]:

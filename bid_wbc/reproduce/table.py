@@ -32,7 +32,8 @@ SECTIONS = [
      "active: stance red, flight blue; the star is the initial state), Delta = CoM - joystick "
      "position. Right: distance between successive same-leg touch-down states."),
     ("Robustness limits", [], ["lateral_force_survived_N", "lateral_leg_length_max_m",
-                               "lateral_force_leg_limited_N", "downward_force_limit_N"],
+                               "lateral_force_leg_limited_N", "downward_force_limit_N",
+                               "downward_force_limit_replan_N"],
      "Bisection on survive / fall of 12 s runs at 1 m/s (the Fig. 9 setting) with the constant "
      "force from 4 s to 8 s; lateral force in -y, downward in -z; no leg-length limit unless stated."),
     ("Fig. 10 and 11: speeds 0-15 m/s", ["fig10_force_compression.png", "fig11_force_profiles.png"],
@@ -56,6 +57,7 @@ LABELS = {
     "lateral_leg_length_max_m": "leg length under 10 kN lateral",
     "lateral_force_leg_limited_N": "largest lateral force with a 1.5 m leg limit",
     "downward_force_limit_N": "largest downward force survived for 4 s",
+    "downward_force_limit_replan_N": "downward force, stance replanning",
     "speed_force_unchanged_up_to_mps": "max |F_leg| unchanged up to",
     "fig10_stiffness_ratio": "secant / initial stiffness (slowest, fastest)",
     "fig11_fz_spread_percent": "F_z spread across speeds",

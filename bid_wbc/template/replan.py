@@ -21,13 +21,23 @@ were):
     a = -(e_v + 4 e_p / r) / r^2,  b = -(3 e_p + r e_v) / r^4,
 
 with the remaining stance time r = T_s - t_s and the errors e_p, e_v of the measured state
-against the current plan.  Unperturbed the errors vanish and the replan returns the plan: the
+against the state the current plan leads to (:func:`replan_stance`).  Unperturbed the errors vanish and the replan returns the plan: the
 same CoM path.  The correction's acceleration at t_s, -12 e_p / r^2 - 6 e_v / r, is a feedback
-whose gains grow without bound as r -> 0: with one control tick dt between replans the sampled
-loop is only stable for r of a few ticks or more (12 dt^2 / r^2 and 6 dt / r well below 2), and
-the last commands would amplify measurement noise.  The replan is therefore frozen in the last
-:data:`FREEZE_TICKS` ticks of the stance: those ticks play the last replanned plan back as
-feed-forward.
+whose gains grow without bound as r -> 0.  The replan is therefore frozen in the last part of the
+stance, r <= max(:data:`FREEZE_FRACTION` T_s, :data:`FREEZE_MIN_TICKS` dt), which then plays the
+last replanned plan back as feed-forward:
+
+* with one control tick dt between replans the sampled loop is stable only while
+  12 dt^2 / r^2 and 6 dt / r stay well below 2, i.e. for r of a few ticks or more;
+* the point-foot projection (29) (and the point mass's QP) applies only the component of the
+  desired force along the leg, so a horizontal correction that moves the CMP off the placed
+  foot is mostly lost, its error stays and the growing gains turn it into force peaks at the
+  end of the stance.  Freezing the last 10 % (15 ms, gains 12 / r^2 = 5e4 1/s^2 and
+  6 / r = 400 1/s at the paper's T_s) keeps the peak leg forces of steady unperturbed running
+  at 1-5 m/s within 1 % of the feed-forward ones (with the last 5 ticks only: 75 % higher at
+  5 m/s).  With a point foot the horizontal take-off state is set by the leg's direction, not
+  by the plan, so there replanning mainly corrects the vertical motion; with a foot that can
+  move the CMP (tracker ``direct``) it reaches the planned take-off in x, y and z.
 
 The leg can only push: a replan may ask for a vertical leg force below zero (the CoM above or
 faster upwards than its plan); that tick's leg force is then zero (:func:`push_only`) and the
@@ -39,14 +49,18 @@ import numpy as np
 
 from .stance import StancePlan
 
-FREEZE_TICKS = 5
-"""Ticks at the end of the stance without replanning (the gains 12 / r^2, 6 / r blow up)."""
+FREEZE_FRACTION = 0.1
+"""Part of the stance at its end without replanning (the gains 12 / r^2, 6 / r blow up)."""
+FREEZE_MIN_TICKS = 5
+"""Fewest ticks at the end of the stance without replanning (stability of the sampled loop)."""
 
 
 def replanning(t_s: float, stance_time: float, dt: float) -> bool:
     """Whether the tick starting at ``t_s`` [s] replans: after the touch-down tick (whose plan is
-    made from the measured state anyway) and before the last :data:`FREEZE_TICKS` ticks."""
-    return t_s > 0.5 * dt and stance_time - t_s > (FREEZE_TICKS - 0.5) * dt
+    made from the measured state anyway) and before the frozen end of the stance, the last
+    max(FREEZE_FRACTION T_s, FREEZE_MIN_TICKS dt) of it (module docstring)."""
+    frozen = max(FREEZE_FRACTION * stance_time, FREEZE_MIN_TICKS * dt)
+    return t_s > 0.5 * dt and stance_time - t_s > frozen + 0.5 * dt
 
 
 def correction(t_s: float, stance_time: float, e_pos: np.ndarray,
