@@ -51,7 +51,9 @@ Choices that hold for the whole page:
   run to micrometres.
 - **Robustness limits** use the Fig. 9 setting (12 s at a constant 1 m/s joystick from rest,
   constant force from 4 s to 8 s), bisection on survive / fall; the downward limit is repeated
-  at 0, 2 and 3 m/s because it depends on the speed. The lateral bisection stops at 100 kN.
+  at 0, 2 and 3 m/s because it depends on the speed, and at 1 m/s with stance replanning
+  (`template.replan_stance`, which the paper's runs do not use). The lateral bisection stops
+  at 100 kN.
 - **Fig. 10/11** use Delta x_com,TD = 0; each speed starts at that speed and is measured on its
   last complete stance; "unchanged" means within 1 % of the 0 m/s peak, searched on 0-30 m/s.
 - **Fig. 12** "range of deviation" is max - min within one stance along x and along y; the row

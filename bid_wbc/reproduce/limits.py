@@ -132,10 +132,13 @@ def finish_downward_replan(settings: Settings, section: Section) -> None:
         f"{settings.down_replan_bracket[1]:.0f}] N)",
         f"{res['limit_N'] / plain_limit:.2f} x the limit without replanning{flags}. The paper "
         "names stance replanning as an option (Sec. III-F) and gives no number for it. Without "
-        "replanning the stance plays back a plan that knows nothing of the push, so each stance "
-        "takes off slower than planned; with it the stance reaches the planned take-off up to its "
-        "last ticks (frozen) and the CoM still sinks from the push in flight "
-        f"(lowest CoM at the limit {res['limit_run']['min_com_height_m']:.2f} m).")
+        "replanning the stance plays back a plan that knows nothing of the push and takes off "
+        "slower than planned; with it the stance is replanned towards the planned take-off. Near "
+        "the limit it no longer gets there: in the frozen last 10 % of the stance the push acts "
+        "uncompensated, and with the point foot (29) the replanned horizontal corrections, which "
+        "grow towards the end of the stance, are mostly projected away, so the applied leg force "
+        "stays far below the replanned one; the robot runs lower and lower until the CoM reaches "
+        f"the floor (lowest CoM at the limit {res['limit_run']['min_com_height_m']:.2f} m).")
 
 
 def stance_leg_lengths(log: dict) -> tuple[np.ndarray, np.ndarray]:

@@ -5,8 +5,14 @@ Each control tick the planner reads the measured CoM state and the joystick and 
 the touch-down (3)-(7), plans the next stance, predicts that stance's take-off and flight and
 plans the stance after it, so both upcoming foot targets are known at every tick (Sec. III-E).
 At touch-down the stance is planned once from the measured state and then played back as
-feed-forward in t_s (replanning in stance would fight the dead-beat plan); during stance the
-two stances after it are previewed.
+feed-forward in t_s, as in the paper; during stance the two stances after it are previewed.
+With ``template.replan_stance`` (off by default) the rest of the stance is replanned each tick
+from the measured state to the take-off state the touch-down plan chose, so it does not fight
+the dead-beat plan but keeps its take-off (:mod:`bid_wbc.template.replan`): unperturbed it is
+the same stance, after a push it still takes off as planned where the leg can apply the
+replanned force, and it is frozen in the last 10 % of the stance, where the replan's gains
+grow without bound.  With a point foot (projection (29)) the horizontal part of a correction
+is mostly projected away: there the replan mainly corrects the vertical motion.
 """
 from __future__ import annotations
 
