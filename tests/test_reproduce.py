@@ -70,6 +70,16 @@ def test_downward_limit_inside_the_quick_bracket(quick):
     assert search["limit_run"]["min_com_height_m"] < 0.8
 
 
+def test_downward_limit_higher_with_stance_replanning(quick):
+    _, docs, results = quick
+    search = results["details"]["limits"]["downward_replan"]
+    assert not search["survived_bound"] and not search["below_bracket"]
+    assert results["downward_force_limit_replan_N"]["ours"] > 1100.0
+    assert results["downward_force_limit_replan_N"]["ours"] > results["downward_force_limit_N"]["ours"]
+    assert results["downward_force_limit_replan_N"]["paper"] is None
+    assert "| downward force, stance replanning |" in (docs / "reproduction.md").read_text()
+
+
 def test_lateral_force_unbounded_without_a_leg_limit(quick):
     _, _, results = quick
     assert results["details"]["limits"]["lateral"]["survived_bound"]
