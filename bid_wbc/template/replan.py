@@ -37,7 +37,10 @@ last replanned plan back as feed-forward:
   at 1-5 m/s within 1 % of the feed-forward ones (with the last 5 ticks only: 75 % higher at
   5 m/s).  With a point foot the horizontal take-off state is set by the leg's direction, not
   by the plan, so there replanning mainly corrects the vertical motion; with a foot that can
-  move the CMP (tracker ``direct``) it reaches the planned take-off in x, y and z.
+  move the CMP (tracker ``direct``) it reaches the planned take-off in x, y and z.  On the
+  multibody robots the whole-body QP (friction, torso task) does not apply the horizontal
+  corrections either, the plan keeps absorbing what was not applied and the demand grows
+  until the robot falls (``bolt``, ``biped3d_point``, ``biped3d_hop``; ``biped3d`` runs).
 
 The leg can only push: a replan may ask for a vertical leg force below zero (the CoM above or
 faster upwards than its plan); that tick's leg force is then zero (:func:`push_only`) and the
