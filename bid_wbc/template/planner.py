@@ -12,7 +12,9 @@ the dead-beat plan but keeps its take-off (:mod:`bid_wbc.template.replan`): unpe
 the same stance, after a push it still takes off as planned where the leg can apply the
 replanned force, and it is frozen in the last 10 % of the stance, where the replan's gains
 grow without bound.  With a point foot (projection (29)) the horizontal part of a correction
-is mostly projected away: there the replan mainly corrects the vertical motion.
+is mostly projected away, so there the replan mainly corrects the vertical motion; on the
+multibody robots the whole-body QP does not apply it either and most of them fall with the
+option on (see the module).
 """
 from __future__ import annotations
 
