@@ -27,6 +27,7 @@ __all__ = ["reproduce", "Settings", "REQUIRED_KEYS"]
 
 REQUIRED_KEYS = (
     "lateral_force_survived_N", "lateral_leg_length_max_m", "downward_force_limit_N",
+    "downward_force_limit_replan_N",
     "cmp_first_stance_mm", "cmp_steady_mm", "speed_force_unchanged_up_to_mps",
     "limit_cycle_distance_mm", "loop_ticks_per_s", "loop_qp_ticks_per_s",
 )
@@ -50,7 +51,9 @@ Choices that hold for the whole page:
   run to micrometres.
 - **Robustness limits** use the Fig. 9 setting (12 s at a constant 1 m/s joystick from rest,
   constant force from 4 s to 8 s), bisection on survive / fall; the downward limit is repeated
-  at 0, 2 and 3 m/s because it depends on the speed. The lateral bisection stops at 100 kN.
+  at 0, 2 and 3 m/s because it depends on the speed, and at 1 m/s with stance replanning
+  (`template.replan_stance`, which the paper's runs do not use). The lateral bisection stops
+  at 100 kN.
 - **Fig. 10/11** use Delta x_com,TD = 0; each speed starts at that speed and is measured on its
   last complete stance; "unchanged" means within 1 % of the 0 m/s peak, searched on 0-30 m/s.
 - **Fig. 12** "range of deviation" is max - min within one stance along x and along y; the row
@@ -64,7 +67,7 @@ quick variant (short runs, few speeds, coarse bisections) in about 15 s.
 
 def _task_count(settings: Settings) -> int:
     count = 1 + 1 + 4  # fig7, fig8, fig9 (unperturbed + three axes)
-    count += 1 + (1 if settings.down_speeds else 0) + 2  # downward, sweep, lateral, leg limit
+    count += 2 + (1 if settings.down_speeds else 0) + 2  # downward (twice), sweep, lateral, leg limit
     count += 3 + 1  # speeds (grid, threshold grid, analysis), fig12
     count += (1 if settings.qp_crosscheck else 0) + 1 + 1  # QP cross-check, bench, table
     return count
@@ -90,6 +93,8 @@ def reproduce(out_dir: str | Path, quick: bool = False, progress: bool = True,
     lim = sections["limits"] = Section()
     step(bar, f"downward limit at {settings.limit_speed:g} m/s (bisection)",
          lambda: limits.run_downward(settings, lim))
+    step(bar, f"downward limit at {settings.limit_speed:g} m/s, stance replanning (bisection)",
+         lambda: limits.run_downward_replan(settings, lim))
     if settings.down_speeds:
         step(bar, "downward limit at " + ", ".join(f"{v:g}" for v in settings.down_speeds) + " m/s",
              lambda: limits.run_downward_sweep(settings, lim))
@@ -98,6 +103,7 @@ def reproduce(out_dir: str | Path, quick: bool = False, progress: bool = True,
     step(bar, f"lateral limit with a {settings.leg_limit:g} m leg (bisection)",
          lambda: limits.run_lateral_leg_limit(settings, lim))
     limits.finish_downward(settings, lim)
+    limits.finish_downward_replan(settings, lim)
     limits.finish_lateral(settings, lim)
 
     sections["speeds"] = speeds.run(settings, out, bar)

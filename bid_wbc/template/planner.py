@@ -5,8 +5,16 @@ Each control tick the planner reads the measured CoM state and the joystick and 
 the touch-down (3)-(7), plans the next stance, predicts that stance's take-off and flight and
 plans the stance after it, so both upcoming foot targets are known at every tick (Sec. III-E).
 At touch-down the stance is planned once from the measured state and then played back as
-feed-forward in t_s (replanning in stance would fight the dead-beat plan); during stance the
-two stances after it are previewed.
+feed-forward in t_s, as in the paper; during stance the two stances after it are previewed.
+With ``template.replan_stance`` (off by default) the rest of the stance is replanned each tick
+from the measured state to the take-off state the touch-down plan chose, so it does not fight
+the dead-beat plan but keeps its take-off (:mod:`bid_wbc.template.replan`): unperturbed it is
+the same stance, after a push it still takes off as planned where the leg can apply the
+replanned force, and it is frozen in the last 10 % of the stance, where the replan's gains
+grow without bound.  With a point foot (projection (29)) the horizontal part of a correction
+is mostly projected away, so there the replan mainly corrects the vertical motion; on the
+multibody robots the whole-body QP does not apply it either and most of them fall with the
+option on (see the module).
 """
 from __future__ import annotations
 
@@ -20,6 +28,7 @@ from .flight import predict_touchdown, touchdown_height
 from .horizontal import CmpNodes
 from .phase import Phase, PhaseMachine, other_leg
 from .polynomials import position_rows
+from .replan import expected_state, push_only, replan_stance, replanning
 from .stance import StancePlan, plan_stance
 from .steering import LEFT, RIGHT, Joystick
 from .swing import swing_state
@@ -88,6 +97,7 @@ class BidPlanner:
         self.lift_pos = np.array(foot_start, dtype=float).reshape(2, 3)
         self.lift_time = np.array([t0, t0])
         self._td_target: np.ndarray | None = None
+        self._expected: tuple[np.ndarray, np.ndarray] | None = None  # replan_stance: see replan
 
     def _foot_offset(self, leg: int) -> np.ndarray:
         """Two-foot gait: offset of the foot of ``leg`` from the stance point, along the
@@ -174,10 +184,17 @@ class BidPlanner:
                 self.stance = self._plan(machine.next_leg, t, com_pos, com_vel, t)
 
         if machine.phase is Phase.STANCE:
-            stance = self.stance
             t_s = machine.t_stance
+            replan = p.replan_stance and replanning(t_s, p.stance_time, self.dt)
+            if replan:
+                self.stance = replan_stance(self.stance, t_s, com_pos, com_vel, self._expected)
+            stance = self.stance
             t_end = min(t_s + self.dt, p.stance_time)
-            f_com = p.mass * stance.mean_com_acceleration(t_s, t_end, self.dt)
+            acc = stance.mean_com_acceleration(t_s, t_end, self.dt)
+            f_com = p.mass * acc
+            if p.replan_stance:
+                self._expected = expected_state(com_pos, com_vel, acc, self.dt)
+                f_com = push_only(f_com, self.gravity_force)
             first = self._next_after(stance, t)
             second = self._next_after(first, t)
         else:
