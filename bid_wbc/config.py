@@ -19,16 +19,23 @@ A controller file ``controllers/<name>.toml`` holds::
     min_flight_time = 0.05   # sensed touch-down (multibody): ignored before this flight time [s]
 
     [wbc]                    # whole-body QP settings, read by bid_wbc.wbc
+
+A file with a ``[raibert]`` table is a controller of the Raibert baseline
+(:mod:`bid_wbc.baseline`): its ``[template]`` holds only the values shared with BID, see
+:mod:`bid_wbc.baseline.params`.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .errors import ConfigError
 from .resources import resolve
 from .tomlio import check_keys, number, read_toml, take_table
+
+if TYPE_CHECKING:
+    from .baseline.params import RaibertParams
 
 LEGS = ("left", "right")
 GAITS = ("alternating", "two_feet")
@@ -102,12 +109,20 @@ class TemplateParams:
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """A loaded controller file: template parameters and the raw ``[wbc]`` table."""
+    """A loaded controller file: template parameters, the raw ``[wbc]`` table and, for the
+    Raibert baseline, its ``[raibert]`` gains."""
 
     name: str
     template: TemplateParams
     wbc: dict[str, Any] = field(default_factory=dict)
     path: Path | None = None
+    raibert: RaibertParams | None = None
+
+    @property
+    def kind(self) -> str:
+        """The template the loop builds: "bid" (:class:`~bid_wbc.template.BidPlanner`) or
+        "raibert" (:class:`~bid_wbc.baseline.RaibertPlanner`)."""
+        return "bid" if self.raibert is None else "raibert"
 
 
 _FLOAT_KEYS = {
@@ -126,34 +141,71 @@ _FLOAT_KEYS = {
 _REQUIRED = ("mass", "apex_height", "touchdown_height", "stance_time", "sway_offset", "apex_td_min")
 
 
+def _template_values(table: dict, keys, required, source: str | None) -> dict[str, Any]:
+    """The float ``keys`` of a ``[template]`` table (``required`` ones must be there, others
+    default) and ``first_stance_leg``, validated."""
+    defaults = TemplateParams()
+    values: dict[str, Any] = {}
+    for key in keys:
+        values[key] = number(table, key, "template", source,
+                             default=None if key in required else getattr(defaults, key),
+                             **_FLOAT_KEYS[key])
+    leg = table.get("first_stance_leg", defaults.first_stance_leg)
+    if not isinstance(leg, str):
+        raise ConfigError("template.first_stance_leg", leg, "must be a string", source)
+    values["first_stance_leg"] = leg
+    return values
+
+
 def template_from_table(table: dict, source: str | None = None) -> TemplateParams:
     """Validate a ``[template]`` table and build :class:`TemplateParams`."""
     check_keys(table, set(_FLOAT_KEYS) | {"cmp_nodes", "first_stance_leg", "gait"}, "template",
                source)
     defaults = TemplateParams()
-    values: dict[str, Any] = {}
-    for key, bounds in _FLOAT_KEYS.items():
-        values[key] = number(table, key, "template", source,
-                             default=None if key in _REQUIRED else getattr(defaults, key), **bounds)
-    for key in ("first_stance_leg", "gait"):
-        if key in table and not isinstance(table[key], str):
-            raise ConfigError(f"template.{key}", table[key], "must be a string", source)
+    values = _template_values(table, _FLOAT_KEYS, _REQUIRED, source)
+    if "gait" in table and not isinstance(table["gait"], str):
+        raise ConfigError("template.gait", table["gait"], "must be a string", source)
     nodes = table.get("cmp_nodes", defaults.cmp_nodes)
     if isinstance(nodes, bool) or not isinstance(nodes, int):
         raise ConfigError("template.cmp_nodes", nodes, "must be an integer from 6 to 200", source)
     values["cmp_nodes"] = nodes
-    leg = table.get("first_stance_leg", defaults.first_stance_leg)
-    values["first_stance_leg"] = leg
     values["gait"] = table.get("gait", defaults.gait)
     return TemplateParams(source=source, **values)
 
 
+def raibert_template_from_table(table: dict, raibert: RaibertParams,
+                                source: str | None = None) -> TemplateParams:
+    """Validate the ``[template]`` table of a Raibert controller (only the keys it shares with
+    BID, :data:`bid_wbc.baseline.params.RAIBERT_TEMPLATE_KEYS`) and build
+    :class:`TemplateParams` for the loop: the leg touches down at its rest length, so
+    ``touchdown_height = raibert.leg_length`` (the touch-down height of a hop in place) and
+    ``apex_td_min = apex_height - leg_length``; the gait is alternating."""
+    from .baseline.params import RAIBERT_TEMPLATE_KEYS, RAIBERT_TEMPLATE_REQUIRED
+
+    check_keys(table, set(RAIBERT_TEMPLATE_KEYS), "template", source)
+    floats = [key for key in _FLOAT_KEYS if key in RAIBERT_TEMPLATE_KEYS]
+    values = _template_values(table, floats, RAIBERT_TEMPLATE_REQUIRED, source)
+    raibert.check(values["mass"], values["gravity"], values["apex_height"])
+    return TemplateParams(source=source, touchdown_height=raibert.leg_length,
+                          apex_td_min=values["apex_height"] - raibert.leg_length, **values)
+
+
 def load_controller(name_or_path: str | Path = "paper") -> ControllerConfig:
-    """Load a controller by shipped name (``paper``) or by path to a TOML file."""
+    """Load a controller by shipped name (``paper``, ``raibert``) or by path to a TOML file; a
+    file with a ``[raibert]`` table is a Raibert baseline controller."""
     path = resolve("controllers", name_or_path)
     source = str(path)
     data = read_toml(path)
-    check_keys(data, {"template", "wbc", "description"}, "controller", source)
-    template = template_from_table(take_table(data, "template", source), source)
+    check_keys(data, {"template", "wbc", "description", "raibert"}, "controller", source)
+    table = take_table(data, "template", source)
+    raibert = None
+    if "raibert" in data:
+        from .baseline.params import raibert_from_table
+
+        raibert = raibert_from_table(take_table(data, "raibert", source), source)
+        template = raibert_template_from_table(table, raibert, source)
+    else:
+        template = template_from_table(table, source)
     wbc = take_table(data, "wbc", source, required=False)
-    return ControllerConfig(name=path.stem, template=template, wbc=wbc, path=path)
+    return ControllerConfig(name=path.stem, template=template, wbc=wbc, path=path,
+                            raibert=raibert)

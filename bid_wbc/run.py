@@ -21,7 +21,7 @@ from .scenario import Scenario, load_scenario
 from .pipeline import MultibodyPipeline, PointMassPipeline
 from .sim import ForceSchedule
 from .sim.faults import Faults
-from .template import BidPlanner, Joystick, planned_path
+from .template import BidPlanner, Joystick
 from .validation import MAX_TICKS, check_max_ticks, check_run
 
 TRACKERS = ("qp", "projection", "direct")
@@ -92,7 +92,9 @@ class RunResult:
 def make_pipeline(controller: ControllerConfig, scenario: Scenario, options: RunOptions,
                   joystick: Joystick, com_pos: np.ndarray):
     """The template, and the plant with its tracker, for this run: the point mass for robots
-    with massless legs (or without the QP), MuJoCo for URDF robots with feet."""
+    with massless legs (or without the QP), MuJoCo for URDF robots with feet.  The template is
+    the controller's kind: :class:`~bid_wbc.template.BidPlanner`, or for a controller with a
+    ``[raibert]`` table :class:`~bid_wbc.baseline.RaibertPlanner` (point mass only)."""
     params = controller.template
     robot = None
     if options.tracker == "qp" or options.robot != RunOptions.robot:
@@ -104,6 +106,9 @@ def make_pipeline(controller: ControllerConfig, scenario: Scenario, options: Run
             raise ConfigError("tracker", options.tracker,
                               f"robot {robot.name!r} (a multibody robot with feet) runs with the "
                               "whole-body QP only (drop --no-qp / --no-projection)")
+        if controller.kind != "bid":
+            raise ConfigError("controller", controller.name, "the Raibert baseline runs on the "
+                              "point mass (massless legs) only", str(controller.path))
         if options.max_leg_length is not None:
             raise ConfigError("max_leg_length", options.max_leg_length,
                               "a point-mass option; a multibody robot's legs have their length")
@@ -119,7 +124,12 @@ def make_pipeline(controller: ControllerConfig, scenario: Scenario, options: Run
         raise ConfigError("template.gait", params.gait,
                           "the point mass has one leg force: only \"alternating\"",
                           str(controller.path) if controller.path else None)
-    planner = BidPlanner(params, scenario.dt, joystick)
+    if controller.kind == "raibert":
+        from .baseline import RaibertPlanner
+
+        planner = RaibertPlanner(params, controller.raibert, scenario.dt, joystick)
+    else:
+        planner = BidPlanner(params, scenario.dt, joystick)
     pipeline = PointMassPipeline(controller, options.tracker, robot, com_pos, scenario.com_vel,
                                  planner.lift_pos, scenario.dt, options.strict_qp)
     return planner, pipeline
@@ -228,8 +238,8 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
         a["f_contact"][k] = f_contact
         a["com_td_target"][k] = out.com_td_target
         if plan_points:
-            a["com_plan"][k] = planned_path(out, t, com, com_vel, params.gravity,
-                                            PLAN_POINTS_PER_SEGMENT)
+            a["com_plan"][k] = planner.planned_path(out, t, com, com_vel,
+                                                    PLAN_POINTS_PER_SEGMENT)
 
         plant.step(tick.command, f_ext)
         joystick.integrate(dt)

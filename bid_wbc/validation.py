@@ -69,7 +69,8 @@ def check_max_ticks(value) -> int:
 
 def check_robot_runs(options, controller=None) -> None:
     """The robot of ``options`` must be one the loop simulates: massless legs on a translation
-    root (the point mass) or ``rigid_foot`` feet on a free-flyer root (MuJoCo).  With the QP
+    root (the point mass) or ``rigid_foot`` feet on a free-flyer root (MuJoCo; not with the
+    Raibert baseline, which runs on the point mass only).  With the QP
     (and a ``controller``), its ``[wbc]`` table must be valid and its template mass the
     robot's."""
     from .pipeline import check_mass, wbc_settings
@@ -89,6 +90,10 @@ def check_robot_runs(options, controller=None) -> None:
                           f"root_joint {robot.root_joint!r} cannot be simulated with contact "
                           f"model {robot.contact_model!r}: it needs root_joint = "
                           f"{needs[robot.contact_model]!r}")
+    if controller is not None and controller.kind != "bid" and robot.contact_model == "rigid_foot":
+        raise ConfigError("controller", controller.name,
+                          f"the Raibert baseline runs on the point mass (massless legs) only, not "
+                          f"on robot {robot.name!r}", str(controller.path) if controller.path else None)
     if controller is not None and options.tracker == "qp":
         wbc_settings(controller, options.strict_qp)
         check_mass(controller, robot)

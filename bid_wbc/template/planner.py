@@ -36,7 +36,9 @@ class TemplateOutput(NamedTuple):
     with ``gait = "two_feet"``; ``stance_leg`` then alternates as the template's leg does); ``com_td_target`` (3,) [m]: the CoM
     position planned for the next touch-down (in flight: the one the last stance planned);
     ``stance``: the plan of the current stance (or None in flight); ``preview``: the two
-    upcoming stance plans.
+    upcoming stance plans.  The Raibert baseline (:class:`bid_wbc.baseline.RaibertPlanner`)
+    plans no stance: its ``stance`` is None and its ``preview`` the two expected steps
+    (:class:`bid_wbc.baseline.prediction.PredictedStep`).
     """
 
     phase: Phase
@@ -222,6 +224,11 @@ class BidPlanner:
             foot_acc=foot_acc, stance_legs=stance_legs, com_td_target=td_target)
         machine.advance()
         return out
+
+    def planned_path(self, out: TemplateOutput, t: float, com_pos: np.ndarray,
+                     com_vel: np.ndarray, points_per_segment: int = 8) -> np.ndarray:
+        """The planned CoM path of this tick for drawing (:func:`planned_path`)."""
+        return planned_path(out, t, com_pos, com_vel, self.params.gravity, points_per_segment)
 
 
 def _ballistic(pos0: np.ndarray, vel0: np.ndarray, duration: float, gravity: float,

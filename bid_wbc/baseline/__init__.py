@@ -1,0 +1,6 @@
+"""Baseline controllers on the same plant and loop as BID: Raibert's hopping controller
+(:class:`RaibertPlanner`, parameters :class:`RaibertParams`; see docs/raibert.md)."""
+from .params import RaibertParams, raibert_from_table
+from .planner import RaibertPlanner
+
+__all__ = ["RaibertParams", "RaibertPlanner", "raibert_from_table"]
