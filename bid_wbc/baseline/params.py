@@ -7,7 +7,7 @@ swing-foot lift, first stance leg) and a ``[raibert]`` table::
     [raibert]
     leg_length = 1.0           # r0: rest length of the leg spring [m]
     leg_stiffness = 30350.0    # k: leg spring stiffness [N/m]
-    placement_gain = 0.12      # k_v of the foot-placement law [s]
+    placement_gain = 0.18      # k_v of the foot-placement law [s]
 
 The ``[template]`` table of a Raibert file has no BID-only keys (``touchdown_height``,
 ``apex_td_min``, ``cmp_nodes``, ``gait``, ``foot_spacing``, ``min_flight_time``): the leg
@@ -40,7 +40,7 @@ class RaibertParams:
 
     leg_length: float = 1.0
     leg_stiffness: float = 30350.0
-    placement_gain: float = 0.12
+    placement_gain: float = 0.18
     source: str | None = None
 
     def check(self, mass: float, gravity: float, apex_height: float) -> None:

@@ -140,7 +140,7 @@ class RaibertPlanner:
         p, k = self.params, self.gains.leg_stiffness
         compression = self.gains.leg_length - length
         energy = mechanical_energy(p.mass, p.gravity, p.z_floor, com_pos, com_vel, k, compression)
-        target = liftoff_energy(p.mass, p.gravity, p.apex_height, self.td_vel)
+        target = liftoff_energy(p.mass, p.gravity, p.apex_height, self.aim_velocity(0.0, self.machine.stance_leg))
         self.stiffness = extension_stiffness(k, compression, target - energy, p.mass, p.gravity,
                                              self.min_hop)
         self.extending = True
