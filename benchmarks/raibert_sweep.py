@@ -15,9 +15,10 @@ controllers' own predictions:
   9.5-9.8 s): survival, the RMS apex error (force-free flights after 1 s), and the mean forward
   speed error over 4-5 s (straight at 2 m/s) and over 11-12 s (after the push);
 * the comparison adds constant-speed runs (0 and 1 m/s, 12 s) and for each controller the apex
-  error, the lateral sway at touch-down, the forward speed error, the drift of the CoM from the
-  joystick's nominal path, the touch-down error against the controller's own ``com_td_target``
-  and the peak leg force.
+  error, the lateral sway at touch-down, the forward speed error (mean over 6-12 s; default:
+  4-5 s), the largest distance of the CoM from the joystick's nominal path, the touch-down
+  error against the controller's own ``com_td_target`` (median and largest after 1 s) and the
+  peak leg force (over the run and after 3 s).
 """
 from __future__ import annotations
 
@@ -33,7 +34,7 @@ from bid_wbc.config import load_controller
 from bid_wbc.run import RunOptions, simulate
 from bid_wbc.scenario import JoystickSchedule, Scenario, load_scenario
 
-GAINS = (0.06, 0.10, 0.14, 0.18, 0.20, 0.22, 0.26)
+GAINS = (0.06, 0.10, 0.14, 0.16, 0.18, 0.20, 0.22, 0.26)
 G = 9.81
 STEPS = Scenario(duration=12.0, joystick=JoystickSchedule(
     np.array([[0.0, 0.0, 0.0, 0.0], [3.0, 1.0, 0.0, 0.0], [6.0, 2.0, 0.0, 0.0],
@@ -115,12 +116,19 @@ def td_errors(log: dict) -> np.ndarray:
 
 
 def sway(log: dict) -> float:
-    """Half the mean lateral distance between consecutive touch-downs, heading frame [m]."""
+    """Half the mean lateral distance between consecutive touch-downs after 3 s [m], measured
+    as the CoM's lateral offset from the joystick's nominal path (heading frame)."""
     tds = touchdowns(log)
-    tds = tds[log["t"][tds] > 6.0]
+    tds = tds[log["t"][tds] > 3.0]
     yaw = log["joystick_yaw"][tds]
-    lateral = -np.sin(yaw) * log["com_pos"][tds, 0] + np.cos(yaw) * log["com_pos"][tds, 1]
+    d = log["com_pos"][tds, :2] - log["joystick_pos"][tds]
+    lateral = -np.sin(yaw) * d[:, 0] + np.cos(yaw) * d[:, 1]
     return float(np.mean(np.abs(np.diff(lateral))) / 2.0)
+
+
+def peak_force(log: dict, t0: float = 3.0) -> float:
+    """Largest leg force after ``t0`` [N]."""
+    return float(np.linalg.norm(log["f_leg"][log["t"] >= t0], axis=1).max())
 
 
 def path_drift(log: dict) -> float:
@@ -130,12 +138,14 @@ def path_drift(log: dict) -> float:
 
 def compare() -> None:
     print("| run | controller | status | apex RMS [mm] | sway at TD [m] | speed error [%] "
-          "| drift from path [m] | TD error vs com_td_target [mm] | peak leg force [N] |")
+          "| drift from path [m] | TD error vs com_td_target [mm] | peak leg force [N] (after 3 s) |")
     print("|---|---|---|---|---|---|---|---|---|")
     runs = [("hop in place", Scenario(duration=12.0, joystick=JoystickSchedule.constant(0, 0, 0),
                                       pushes=(), name="in_place"), None),
             ("1 m/s", Scenario(duration=12.0, joystick=JoystickSchedule.constant(1, 0, 0),
                                pushes=(), name="1mps"), (6.0, 12.0)),
+            ("2 m/s", Scenario(duration=12.0, joystick=JoystickSchedule.constant(2, 0, 0),
+                               pushes=(), name="2mps"), (6.0, 12.0)),
             ("default", load_scenario("default"), (4.0, 5.0))]
     for title, scenario, window in runs:
         for name in ("paper", "raibert"):
@@ -149,7 +159,7 @@ def compare() -> None:
             print(f"| {title} | {name} | {result.summary['status']} | {1000 * apex_rms(log):.1f} | "
                   f"{sway(log):.3f} | {speed} | {path_drift(log):.2f} | "
                   f"{1000 * np.median(td):.1f} (max {1000 * td.max():.1f}) | "
-                  f"{result.summary['max_leg_force']:.0f} |", flush=True)
+                  f"{result.summary['max_leg_force']:.0f} ({peak_force(log):.0f}) |", flush=True)
 
 
 def main(argv=None) -> int:
