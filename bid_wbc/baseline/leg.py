@@ -12,8 +12,9 @@ the hop needs):
   releases the energy the hop needs.  At the bottom (leg compressed by delta = r0 - r_b) the
   mechanical energy is E_b = m |c_dot|^2 / 2 + m g (z - z_floor) + k delta^2 / 2; the lift-off
   (at r = r0, spring relaxed) that reaches the apex height Delta z_apex,des with the horizontal
-  speed of the touch-down (Raibert's symmetric stance: the lift-off mirrors the touch-down) has
-  E_des = m g Delta z_apex,des + m |c_dot_xy,TD|^2 / 2.  The extension releases
+  velocity v_aim the foot placement aims at after this stance
+  (:func:`~bid_wbc.baseline.placement.desired_velocity` in the world frame) has
+  E_des = m g Delta z_apex,des + m |v_aim|^2 / 2.  The extension releases
   k_e delta^2 / 2 = k delta^2 / 2 + (E_des - E_b), so
   k_e = k + 2 (E_des - E_b) / delta^2.
   This is Raibert's thrust during extension written as energy: the thrust work is
