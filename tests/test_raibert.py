@@ -92,7 +92,7 @@ def test_trackers_apply_the_same_leg_force():
     """The leg force is along the leg: the projection (29) and the QP leave it unchanged."""
     direct, projection, qp = (run("default", tracker).log for tracker in ("direct", "projection", "qp"))
     assert np.max(np.abs(projection["f_leg"] - direct["f_leg"])) < 1e-6
-    assert np.max(np.abs(qp["f_leg"] - direct["f_leg"])) < 1e-2
+    assert np.max(np.abs(qp["f_leg"] - direct["f_leg"])) < 1e-3
 
 
 def test_apex_height_within_2_cm_at_constant_speed():
