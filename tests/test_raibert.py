@@ -282,6 +282,21 @@ def test_bad_config_values_name_the_field(tmp_path, old, new, field):
     assert str(path) in str(info.value)
 
 
+def test_gains_built_in_code_are_checked_too():
+    from dataclasses import replace
+
+    from bid_wbc.baseline import RaibertParams
+
+    with pytest.raises(ConfigError) as info:
+        RaibertParams(placement_gain=-0.5)
+    assert info.value.field == "raibert.placement_gain"
+    controller = load_controller("raibert")
+    longer = replace(controller, raibert=replace(controller.raibert, leg_length=1.5))
+    with pytest.raises(ConfigError) as info:
+        simulate(longer, Scenario(duration=0.1), RunOptions(tracker="direct"))
+    assert info.value.field == "raibert.leg_length"
+
+
 def test_cli_runs_raibert_and_rejects_bad_values(tmp_path, capsys):
     assert main(["run", "--controller", "raibert", "--no-qp", "--duration", "1", "--json"]) == 0
     out = capsys.readouterr().out

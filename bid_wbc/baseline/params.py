@@ -43,6 +43,16 @@ class RaibertParams:
     placement_gain: float = 0.18
     source: str | None = None
 
+    def __post_init__(self) -> None:
+        for name, strict in (("leg_length", True), ("leg_stiffness", True),
+                             ("placement_gain", False)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                    or not math.isfinite(value) or not (value > 0 if strict else value >= 0):
+                raise ConfigError(f"raibert.{name}", value,
+                                  "must be a finite number " + ("> 0" if strict else ">= 0"),
+                                  self.source)
+
     def check(self, mass: float, gravity: float, apex_height: float) -> None:
         """Raise a :class:`ConfigError` naming the field when the gains cannot hop: the leg
         must be shorter than the apex height (a flight phase exists) and stiff enough to hold

@@ -71,6 +71,7 @@ class RaibertPlanner:
         if params.gait != "alternating":
             raise ConfigError("template.gait", params.gait,
                               "the Raibert baseline runs alternating legs only")
+        gains.check(params.mass, params.gravity, params.apex_height)
         self.params = params
         self.gains = gains
         self.dt = dt
