@@ -80,7 +80,7 @@ def test_default_scenario_runs_without_falling(tracker):
     assert result.summary["steps"] >= 24   # about one step per T_s + T_f = 0.45 s
     log = result.log
     assert np.all(np.isfinite(log["com_pos"])) and np.all(np.isfinite(log["com_td_target"]))
-    assert log["com_pos"][:, 2].min() > 0.85   # it runs, it does not crouch
+    assert log["com_pos"][:, 2].min() > 0.8   # it runs, it does not crouch (the push: 0.84 m)
     # the run turned with the joystick (heading 1.5 rad after the turn): the mean velocity of
     # the last second points along it
     assert log["joystick_yaw"][-1] == pytest.approx(1.5)
@@ -101,14 +101,28 @@ def test_apex_height_within_2_cm_at_constant_speed():
     assert max(abs(h - APEX) for h in apexes) < 0.02
 
 
-def test_hopping_in_place_stance_time_and_apex():
-    log = run((0.0, 0.0, 5.0)).log
+def test_vertical_hopping_lasts_the_design_stance_time():
+    """Without sway, hopping in place is the vertical spring-mass hop that k was chosen for:
+    T_s = 0.15 s (to the tick by which touch-down and lift-off are detected), apex 1.1 m."""
+    from dataclasses import replace
+
+    controller = load_controller("raibert")
+    vertical = replace(controller, template=replace(controller.template, sway_offset=0.0))
+    log = simulate(vertical, Scenario(duration=4.0), RunOptions(tracker="direct")).log
     durations = [(stop - start) * DT for start, stop in stances(log)[1:-1]]
-    assert len(durations) >= 8
-    assert max(abs(d - 0.15) for d in durations) <= 2.5 * DT   # k was chosen for T_s = 0.15 s
+    assert len(durations) >= 7
+    assert max(abs(d - 0.15) for d in durations) <= 1.5 * DT
+    apexes = flight_apex_heights(log, t_min=1.0)
+    assert max(abs(h - APEX) for h in apexes) < 0.003
+    assert np.max(np.abs(log["com_vel"][:, :2])) < 1e-9   # straight up and down
+
+
+def test_hopping_in_place_with_sway():
+    log = run((0.0, 0.0, 5.0)).log
     apexes = flight_apex_heights(log, t_min=1.0)
     assert max(abs(h - APEX) for h in apexes) < 0.01
     assert np.max(np.abs(log["com_vel"][:, 0])) < 1e-9   # no forward drift
+    assert np.max(np.abs(log["com_vel"][:, 1])) > 0.3     # the lateral sway
 
 
 @pytest.mark.parametrize("speed", [1.0, 2.0])

@@ -23,7 +23,8 @@ the hop needs):
   m g (delta + h_min), h_min = :data:`MIN_HOP_FRACTION` (Delta z_apex,des - r0), so that the leg
   always lifts the CoM off (a vertical leg needs more than m g delta).
 
-No force pulls (F_leg = max(., 0) along u).  The stance ends when the leg is back at its rest
+No force pulls (F_leg = max(., 0) along u); each tick's force is the spring force at the
+mid-tick leg length (:func:`leg_force`).  The stance ends when the leg is back at its rest
 length in extension (r >= r0), where the force reaches zero.
 """
 from __future__ import annotations
@@ -44,11 +45,21 @@ def leg_axis(com_pos: np.ndarray, foot: np.ndarray) -> tuple[np.ndarray, float]:
     return (d / r if r > 0.0 else np.array([0.0, 0.0, 1.0])), r
 
 
-def leg_force(stiffness: float, rest_length: float, com_pos: np.ndarray,
-              foot: np.ndarray) -> np.ndarray:
-    """F_leg = max(k (r0 - r), 0) u (3,) [N] on the CoM, for the current stiffness k [N/m]
-    (k in compression, k_e in extension)."""
+def leg_force(stiffness: float, rest_length: float, com_pos: np.ndarray, foot: np.ndarray,
+              com_vel: np.ndarray | None = None, lead: float = 0.0) -> np.ndarray:
+    """F_leg = max(k (r0 - r_lead), 0) u (3,) [N] on the CoM, for the current stiffness k [N/m]
+    (k in compression, k_e in extension), along the leg u at ``com_pos``.
+
+    r_lead = r + r_dot ``lead`` is the leg length ``lead`` seconds ahead (``com_vel`` gives
+    r_dot = u . c_dot).  The loop holds each tick's force for the tick; with lead = dt / 2 the
+    held force is the spring force of the mid-tick, so that it does the spring's work over the
+    tick to second order in dt (the force at the tick's start lags the spring, adds
+    (dt / 2) k r_dot^2 per unit time, about 4 J per stance at dt = 1 ms, and the thrust would
+    have to brake it away).
+    """
     u, r = leg_axis(com_pos, foot)
+    if com_vel is not None and lead:
+        r += lead * float(u @ np.asarray(com_vel, dtype=float))
     return max(stiffness * (rest_length - r), 0.0) * u
 
 

@@ -241,7 +241,7 @@ class RaibertPlanner:
                     p.swing_height if on_floor else 0.0)
 
         if stance_leg >= 0:
-            f_leg = leg_force(self.stiffness, r0, com_pos, self.foot)
+            f_leg = leg_force(self.stiffness, r0, com_pos, self.foot, com_vel, 0.5 * self.dt)
             td_target = first.com_td
         else:
             f_leg = np.zeros(3)
