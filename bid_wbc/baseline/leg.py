@@ -1,7 +1,7 @@
 """The leg of the Raibert hopper: a spring along the leg with an energy-based thrust.
 
 The massless leg pushes the CoM along the leg, from the foot to the CoM (u = (c - p_foot) / r,
-r = |c - p_foot|), with a linear spring of rest length r0 (Raibert 1986, Sec. 2.2: the leg
+r = |c - p_foot|), with a linear spring of rest length r0 (Raibert 1986: the leg
 spring stores the landing energy and returns it; the thrust in the extension phase adds what
 the hop needs):
 

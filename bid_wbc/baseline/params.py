@@ -35,7 +35,7 @@ class RaibertParams:
     ``leg_length`` r0 [m]: rest length of the leg spring (touch-down and lift-off length);
     ``leg_stiffness`` k [N/m]: spring stiffness of the leg in compression;
     ``placement_gain`` k_v [s]: velocity gain of the foot-placement law
-    x_f = v T_s / 2 + k_v (v - v_des) (Raibert 1986, eq. 2.4).
+    x_f = v T_s / 2 + k_v (v - v_des) (Raibert 1986).
     """
 
     leg_length: float = 1.0

@@ -1,6 +1,6 @@
 """Raibert's foot placement, in the heading frame, with the alternating lateral sway.
 
-Raibert (1986, Sec. 2.3, eq. 2.4) places the foot, relative to the hip (here the CoM) at
+Raibert (1986) places the foot, relative to the hip (here the CoM) at
 touch-down, at
 
     x_f = v T_s / 2 + k_v (v - v_des)
@@ -64,7 +64,7 @@ def desired_velocity(cmd_vel: np.ndarray, leg: int, sway: float) -> np.ndarray:
 
 def placement_law(vel: np.ndarray, vel_des: np.ndarray, stance_time: float,
                   gain: float) -> np.ndarray:
-    """x_f = v T_s / 2 + k_v (v - v_des) (2,) [m], heading frame (Raibert 1986, eq. 2.4)."""
+    """x_f = v T_s / 2 + k_v (v - v_des) (2,) [m], heading frame (Raibert 1986)."""
     v = np.asarray(vel, dtype=float)[:2]
     return 0.5 * stance_time * v + gain * (v - np.asarray(vel_des, dtype=float)[:2])
 

@@ -1,7 +1,7 @@
 """The Raibert hopping controller on the point-mass biped: the loop's second template.
 
-Raibert (1986, "Legged Robots That Balance", ch. 2-3) splits running into three independent
-parts, each of which is one module here:
+Raibert (1986, "Legged Robots That Balance") splits running into three independent parts,
+each of which is one module here:
 
 * **hopping height**: a spring leg with a thrust in the extension phase
   (:mod:`bid_wbc.baseline.leg`: F_leg = k (r0 - r) u in compression, k_e (r0 - r) u in
@@ -10,9 +10,9 @@ parts, each of which is one module here:
   heading frame, T_s the last stance's measured duration (:mod:`bid_wbc.baseline.placement`);
 * **posture**: none (a point mass has no attitude); the heading is the joystick's psi.
 
-Legs alternate (a biped running on one "virtual leg" at a time, Raibert ch. 3); the lateral sway
-of BID (Delta x_com,TD) enters through the lateral desired velocity
-(:func:`~bid_wbc.baseline.placement.desired_velocity`).  Phases (Raibert's state machine):
+Legs alternate, one leg in stance at a time (Raibert's one-leg controller drives each stance
+of a biped); the lateral sway of BID (Delta x_com,TD) enters through the lateral desired
+velocity (:func:`~bid_wbc.baseline.placement.desired_velocity`).  Phases (the state machine):
 
 * flight -> stance (touch-down) when the foot, held at the placement offset p at the rest
   length below the CoM, reaches the floor: z - z_floor <= sqrt(r0^2 - |p|^2) while z_dot < 0;

@@ -10,7 +10,7 @@ The controller plans nothing; these predictions only report its expectations (th
   the time to it is Delta t_TD of (6) and the CoM there follows from (3), (4).  The offset
   depends on the velocity (constant in a force-free flight) and on the heading at touch-down,
   psi + psi_dot Delta t_TD (two fixed-point passes).
-* **Lift-off** (Raibert's symmetric stance, 1986 Sec. 2.3): the CoM path of a stance is
+* **Lift-off** (Raibert's symmetric stance, 1986): the CoM path of a stance is
   symmetric about the foot: the CoM lifts off at the mirror image of its touch-down point,
   c_LO,xy = 2 p_foot,xy - c_TD,xy, z_LO = z_TD, after the stance time T_s, with the horizontal
   velocity the placement law aims at (v_des of :func:`~bid_wbc.baseline.placement.desired_velocity`)
