@@ -21,7 +21,7 @@ from .scenario import Scenario, load_scenario
 from .pipeline import MultibodyPipeline, PointMassPipeline
 from .sim import ForceSchedule
 from .sim.faults import DelayLine, Faults, MeasurementError, merge, reject_unimplemented
-from .template import BidPlanner, Joystick, planned_path
+from .template import BidPlanner, Joystick
 from .validation import MAX_TICKS, check_max_ticks, check_run
 
 TRACKERS = ("qp", "projection", "direct")
@@ -98,8 +98,10 @@ def run_faults(scenario: Scenario, options: RunOptions) -> Faults:
 def make_pipeline(controller: ControllerConfig, scenario: Scenario, options: RunOptions,
                   joystick: Joystick, com_pos: np.ndarray, faults: Faults | None = None):
     """The template, and the plant with its tracker, for this run: the point mass for robots
-    with massless legs (or without the QP), MuJoCo for URDF robots with feet.  ``faults``: the
-    plant's mass is the template's times (1 + mass_error / 100)."""
+    with massless legs (or without the QP), MuJoCo for URDF robots with feet.  The template is
+    the controller's kind: :class:`~bid_wbc.template.BidPlanner`, or for a controller with a
+    ``[raibert]`` table :class:`~bid_wbc.baseline.RaibertPlanner` (point mass only).
+    ``faults``: the plant's mass is the template's times (1 + mass_error / 100)."""
     params = controller.template
     mass_scale = 1.0 if faults is None else 1.0 + faults.mass_error / 100.0
     robot = None
@@ -112,6 +114,9 @@ def make_pipeline(controller: ControllerConfig, scenario: Scenario, options: Run
             raise ConfigError("tracker", options.tracker,
                               f"robot {robot.name!r} (a multibody robot with feet) runs with the "
                               "whole-body QP only (drop --no-qp / --no-projection)")
+        if controller.kind != "bid":
+            raise ConfigError("controller", controller.name, "the Raibert baseline runs on the "
+                              "point mass (massless legs) only", str(controller.path))
         if options.max_leg_length is not None:
             raise ConfigError("max_leg_length", options.max_leg_length,
                               "a point-mass option; a multibody robot's legs have their length")
@@ -127,7 +132,12 @@ def make_pipeline(controller: ControllerConfig, scenario: Scenario, options: Run
         raise ConfigError("template.gait", params.gait,
                           "the point mass has one leg force: only \"alternating\"",
                           str(controller.path) if controller.path else None)
-    planner = BidPlanner(params, scenario.dt, joystick)
+    if controller.kind == "raibert":
+        from .baseline import RaibertPlanner
+
+        planner = RaibertPlanner(params, controller.raibert, scenario.dt, joystick)
+    else:
+        planner = BidPlanner(params, scenario.dt, joystick)
     pipeline = PointMassPipeline(controller, options.tracker, robot, com_pos, scenario.com_vel,
                                  planner.lift_pos, scenario.dt, options.strict_qp, mass_scale)
     return planner, pipeline
@@ -261,8 +271,8 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
         a["f_contact"][k] = f_contact
         a["com_td_target"][k] = out.com_td_target
         if plan_points:
-            a["com_plan"][k] = planned_path(out, t, com, com_vel, params.gravity,
-                                            PLAN_POINTS_PER_SEGMENT)
+            a["com_plan"][k] = planner.planned_path(out, t, com, com_vel,
+                                                    PLAN_POINTS_PER_SEGMENT)
 
         applied = delay.push(tick) if faulty else tick
         plant.step(applied.command, f_ext)
