@@ -69,9 +69,12 @@ class PointMassPipeline:
     sensed_contact = False
 
     def __init__(self, controller: ControllerConfig, tracker: str, robot, com_pos, com_vel,
-                 feet: np.ndarray, dt: float, strict_qp: bool = False):
+                 feet: np.ndarray, dt: float, strict_qp: bool = False, ground=None):
         params = controller.template
-        self.plant = PointMassBiped(params.mass, params.gravity, com_pos, com_vel, feet, dt)
+        self.plant = PointMassBiped(params.mass, params.gravity, com_pos, com_vel, feet, dt,
+                                    ground)
+        # on terrain (a PlantGround) the feet land on the ground: the contact is sensed
+        self.sensed_contact = ground is not None
         if tracker == "direct":
             self.tracker = DirectTracker()
         elif tracker == "projection":
@@ -90,14 +93,17 @@ class PointMassPipeline:
         return meas.q, meas.v
 
     def feet(self) -> np.ndarray | None:
-        """Measured feet for the template's swing splines: None (the massless feet are where
-        the template put them)."""
-        return None
+        """Measured feet for the template's swing splines: None on the flat floor (the massless
+        feet are where the template put them), the plant's feet on terrain (2, 3) [m]."""
+        return self.plant.feet.copy() if self.sensed_contact else None
 
     def track(self, t: float, meas: Measurement, out: TemplateOutput, com_pos, com_vel,
               joystick: Joystick, yaw_rate: float) -> tuple[TickResult, np.ndarray]:
         """The leg force for the tick at ``t`` [s], and where the feet are during it (2, 3)."""
         feet = out.foot_refs  # massless feet follow their references; the stance foot is held
+        if self.sensed_contact:  # on terrain: where the feet land (place_feet is idempotent)
+            self.plant.place_feet(feet, out.stance_leg)
+            feet = self.plant.feet.copy()
         stance_foot = feet[out.stance_leg] if out.stance_leg >= 0 else None
         tracked = self.tracker.track(com_pos, com_vel, stance_foot, out.f_leg_des)
         command = PointMassCommand(tracked.f_leg, feet, out.stance_leg)

@@ -21,6 +21,8 @@ from .scenario import Scenario, load_scenario
 from .pipeline import MultibodyPipeline, PointMassPipeline
 from .sim import ForceSchedule
 from .sim.faults import Faults
+from .sim.ground import PlantGround
+from .terrain import flat as flat_terrain
 from .template import BidPlanner, Joystick, planned_path
 from .validation import MAX_TICKS, check_max_ticks, check_run
 
@@ -56,7 +58,7 @@ class RunOptions:
         check_max_ticks(self.max_ticks)
         if not isinstance(self.faults, Faults):
             raise ConfigError("faults", self.faults, "a bid_wbc.sim.faults.Faults")
-        if self.faults.active:  # the loop does not apply them yet
+        if replace(self.faults, floor_height=0.0, floor_step=0).active:  # only the floor change runs yet
             raise ConfigError("faults", self.faults, "no fault model is implemented yet")
         if self.tracker not in TRACKERS:
             raise ConfigError("tracker", self.tracker, f"one of {', '.join(TRACKERS)}")
@@ -107,6 +109,11 @@ def make_pipeline(controller: ControllerConfig, scenario: Scenario, options: Run
         if options.max_leg_length is not None:
             raise ConfigError("max_leg_length", options.max_leg_length,
                               "a point-mass option; a multibody robot's legs have their length")
+        if (scenario.terrain is not None and not scenario.terrain.is_flat) \
+                or options.faults.floor_step >= 1 and options.faults.floor_height != 0.0:
+            raise ConfigError("terrain", scenario.terrain.kind if scenario.terrain else "flat",
+                              "terrain and floor faults run on the point mass only (the MuJoCo "
+                              "plant has the flat floor)")
         pipeline = MultibodyPipeline(controller, robot, com_pos, scenario.com_vel, scenario.dt,
                                      options.strict_qp)
         planner = BidPlanner(params, scenario.dt, joystick, foot_start=pipeline.initial_feet)
@@ -119,10 +126,26 @@ def make_pipeline(controller: ControllerConfig, scenario: Scenario, options: Run
         raise ConfigError("template.gait", params.gait,
                           "the point mass has one leg force: only \"alternating\"",
                           str(controller.path) if controller.path else None)
-    planner = BidPlanner(params, scenario.dt, joystick)
+    terrain, ground = run_terrain(controller, scenario, options)
+    planner = BidPlanner(params, scenario.dt, joystick, terrain=terrain)
     pipeline = PointMassPipeline(controller, options.tracker, robot, com_pos, scenario.com_vel,
-                                 planner.lift_pos, scenario.dt, options.strict_qp)
+                                 planner.lift_pos, scenario.dt, options.strict_qp, ground)
     return planner, pipeline
+
+
+def run_terrain(controller: ControllerConfig, scenario: Scenario, options: RunOptions):
+    """The template's terrain and the plant's ground of a point-mass run: (None, None) on the
+    flat floor without a floor fault (the paper's loop, unchanged); else the scenario's terrain
+    (the template's flat floor when it has none) and a :class:`PlantGround` with the floor
+    fault (``options.faults.floor_height``, ``floor_step``)."""
+    terrain = scenario.terrain
+    faults = options.faults
+    floor_fault = faults.floor_step >= 1 and faults.floor_height != 0.0
+    if (terrain is None or terrain.is_flat) and not floor_fault:
+        return None, None
+    if terrain is None or terrain.is_flat:
+        terrain = flat_terrain(controller.template.z_floor)
+    return terrain, PlantGround(terrain, faults.floor_height, faults.floor_step)
 
 
 @np.errstate(over="ignore", invalid="ignore", divide="ignore")  # a diverging run "falls", quietly

@@ -21,6 +21,10 @@ initial state.  Loaded from TOML (``examples/scenarios/*.toml``)::
     com_pos = [0.0, 0.0, 1.1]
     com_vel = [0.0, 0.0, 0.0]
 
+    [terrain]                            # optional; default: the template's flat floor
+    kind = "steps"                       # flat, steps, stones, boxes (bid_wbc.terrain)
+    steps = [[1.0, 1.7, 0.1]]            # [x_start m, x_end m, height m]
+
 Ranges: ``dt`` from :data:`MIN_DT` to 0.02 s and at most the duration; joystick speeds
 ``|vx|, |vy| <=`` :data:`MAX_SPEED` and yaw rates ``|yaw_rate| <=`` :data:`MAX_YAW_RATE`; a push
 ends after it starts and starts before the scenario's end.  The number of ticks a run may take
@@ -36,6 +40,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .sim.perturbations import ForceWindow
+from .terrain import Terrain, terrain_from_table
 from .tomlio import check_keys, finite_float, number, read_toml, take_table
 
 INTERPOLATIONS = ("linear", "step")
@@ -122,7 +127,8 @@ class JoystickSchedule:
 
 @dataclass(frozen=True)
 class Scenario:
-    """What a run does: ``duration`` [s], ``dt`` [s], joystick, pushes, initial CoM state."""
+    """What a run does: ``duration`` [s], ``dt`` [s], joystick, pushes, initial CoM state and
+    the ``terrain`` (None: the template's flat floor)."""
 
     duration: float = 12.0
     dt: float = 0.001
@@ -132,6 +138,7 @@ class Scenario:
     com_vel: tuple[float, float, float] = (0.0, 0.0, 0.0)
     name: str = "scenario"
     description: str = ""
+    terrain: Terrain | None = None
 
     def __post_init__(self) -> None:
         finite_float(self.duration, "duration", minimum=0.0, strict_min=True)
@@ -178,8 +185,8 @@ def _vector3(value, field_name: str, source: str) -> tuple[float, float, float]:
 
 def scenario_from_dict(data: dict, source: str, name: str = "scenario") -> Scenario:
     """Validate a parsed scenario TOML document."""
-    check_keys(data, {"description", "duration", "dt", "joystick", "push", "initial"}, "scenario",
-               source)
+    check_keys(data, {"description", "duration", "dt", "joystick", "push", "initial", "terrain"},
+               "scenario", source)
     duration = number(data, "duration", "", source, minimum=0.0, strict_min=True)
     dt = number(data, "dt", "", source, default=0.001, minimum=0.0, strict_min=True)
     joy = take_table(data, "joystick", source, required=False)
@@ -214,12 +221,14 @@ def scenario_from_dict(data: dict, source: str, name: str = "scenario") -> Scena
     com_pos = _vector3(initial["com_pos"], "initial.com_pos", source) if "com_pos" in initial else None
     com_vel = _vector3(initial["com_vel"], "initial.com_vel", source) if "com_vel" in initial \
         else (0.0, 0.0, 0.0)
+    terrain = terrain_from_table(data["terrain"], source) if "terrain" in data else None
     description = data.get("description", "")
     if not isinstance(description, str):
         raise ConfigError("description", description, "must be a string", source)
     try:
             return Scenario(duration=duration, dt=dt, joystick=joystick, pushes=tuple(pushes),
-                        com_pos=com_pos, com_vel=com_vel, name=name, description=description)
+                        com_pos=com_pos, com_vel=com_vel, name=name, description=description,
+                        terrain=terrain)
     except ConfigError as exc:
         if exc.source:
             raise

@@ -4,6 +4,11 @@ The CoM moves under the leg force, the external force and gravity; each control 
 is held constant and the motion is integrated exactly (x += v dt + a dt^2 / 2, v += a dt).  The
 feet are massless: a swing foot follows its reference exactly; a stance foot stays where it
 touched down until the stance ends.
+
+With a ``ground`` (:class:`bid_wbc.sim.ground.PlantGround`, terrain) no foot goes below the
+ground under it: a swing foot that meets the ground early stops there and its contact is
+sensed (a foot touches when it is on the ground, the stance foot always); the foot of a new
+stance lands on the ground under its reference.
 """
 from __future__ import annotations
 
@@ -33,7 +38,7 @@ class PointMassBiped:
     """
 
     def __init__(self, mass: float, gravity: float, com_pos: np.ndarray, com_vel: np.ndarray,
-                 feet: np.ndarray, dt: float):
+                 feet: np.ndarray, dt: float, ground=None):
         if not mass > 0:
             raise ConfigError("mass", mass, "must be > 0 [kg]")
         self.mass = float(mass)
@@ -44,10 +49,15 @@ class PointMassBiped:
         self.stance_leg = -1
         self.dt = float(dt)
         self.f_leg = np.zeros(3)
+        self.ground = ground
 
     def measure(self) -> Measurement:
         """CoM position and velocity as (q, v); the stance foot's contact flag and its force."""
         contact = np.array([self.stance_leg == 0, self.stance_leg == 1])
+        if self.ground is not None:
+            for leg in (0, 1):
+                x, y, z = self.feet[leg]
+                contact[leg] |= z <= self.ground.height(x, y) + 1e-9
         foot_force = np.zeros((2, 3))
         if self.stance_leg >= 0:
             foot_force[self.stance_leg] = self.f_leg
@@ -56,10 +66,16 @@ class PointMassBiped:
     def place_feet(self, foot_refs: np.ndarray, stance_leg: int) -> None:
         """Move the massless feet for this tick: the swing feet to their references; a new stance
         foot lands at its reference and then stays there."""
+        ground = self.ground
         for leg in (0, 1):
             if leg == stance_leg and self.stance_leg == stance_leg:
                 continue  # the stance foot does not move
             self.feet[leg] = foot_refs[leg]
+            if ground is not None:
+                x, y, z = self.feet[leg]
+                self.feet[leg, 2] = max(z, ground.height(x, y))
+        if ground is not None and stance_leg >= 0 and self.stance_leg != stance_leg:
+            ground.touched_down()
         self.stance_leg = stance_leg
 
     def step(self, command: PointMassCommand, f_ext: np.ndarray) -> None:

@@ -7,6 +7,11 @@ plans the stance after it, so both upcoming foot targets are known at every tick
 At touch-down the stance is planned once from the measured state and then played back as
 feed-forward in t_s (replanning in stance would fight the dead-beat plan); during stance the
 two stances after it are previewed.
+
+With a ``terrain`` (:mod:`bid_wbc.template.ground`) every height is measured from the ground
+under the foot it concerns instead of the flat ``template.z_floor``, the foot targets move to
+footholds and the touch-down must be sensed (``foot_contact`` and ``feet`` given to
+:meth:`BidPlanner.step`).
 """
 from __future__ import annotations
 
@@ -17,6 +22,7 @@ import numpy as np
 from ..config import TemplateParams
 from ..errors import ConfigError, NoPlanError
 from .flight import predict_touchdown, touchdown_height
+from .ground import plan_on_terrain
 from .horizontal import CmpNodes
 from .phase import Phase, PhaseMachine, other_leg
 from .polynomials import position_rows
@@ -60,11 +66,12 @@ class BidPlanner:
     """The BID running template (paper Sec. III) for one robot.
 
     ``params``: design parameters; ``dt``: control period [s]; ``joystick``: the steering state
-    the caller integrates each tick.
+    the caller integrates each tick; ``terrain``: a :class:`bid_wbc.terrain.Terrain` to run on
+    (None: the flat floor ``template.z_floor``, the paper's template unchanged).
     """
 
     def __init__(self, params: TemplateParams, dt: float, joystick: Joystick,
-                 foot_start: np.ndarray | None = None, t0: float = 0.0):
+                 foot_start: np.ndarray | None = None, t0: float = 0.0, terrain=None):
         if not dt > 0:
             raise ConfigError("dt", dt, "must be > 0 [s]")
         self.params = params
@@ -88,6 +95,9 @@ class BidPlanner:
         self.lift_pos = np.array(foot_start, dtype=float).reshape(2, 3)
         self.lift_time = np.array([t0, t0])
         self._td_target: np.ndarray | None = None
+        self.terrain = terrain
+        self._first_ground: float | None = None  # terrain: ground under the next foot [m]
+        self._td_height = -np.inf  # terrain: CoM height of the predicted touch-down [m]
 
     def _foot_offset(self, leg: int) -> np.ndarray:
         """Two-foot gait: offset of the foot of ``leg`` from the stance point, along the
@@ -96,10 +106,13 @@ class BidPlanner:
         yaw = self.joystick.yaw
         return np.array((-half * np.sin(yaw), half * np.cos(yaw), 0.0))
 
-    def _lift_height(self, leg: int) -> float:
+    def _lift_height(self, leg: int, target: np.ndarray) -> float:
         """Lift of the swing spline [m]: ``swing_height`` for a foot that lifted off the floor
         (within 1 cm of it), none for a foot that starts in the air (a multibody robot dropped
-        from its apex)."""
+        from its apex).  On terrain the foot lifted off the ground and clears the height
+        difference to its target as well: ``swing_height + |z_target - z_lift|``."""
+        if self.terrain is not None:
+            return self.params.swing_height + abs(float(target[2]) - self.lift_pos[leg, 2])
         on_floor = self.lift_pos[leg, 2] <= self.params.z_floor + 0.01
         return self.params.swing_height if on_floor else 0.0
 
@@ -111,18 +124,49 @@ class BidPlanner:
         return target
 
     def _plan(self, leg: int, t_start: float, pos: np.ndarray, vel: np.ndarray,
-              t_now: float) -> StancePlan:
-        return plan_stance(self.params, self.nodes, leg, t_start, pos, vel, self._target(t_now))
+              t_now: float, z_ground: float | None = None, z_next: float | None = None,
+              foot: np.ndarray | None = None) -> StancePlan:
+        if self.terrain is None:
+            return plan_stance(self.params, self.nodes, leg, t_start, pos, vel,
+                               self._target(t_now))
+        return plan_on_terrain(self.params, self.nodes, self.terrain, leg, t_start, pos, vel,
+                               self._target(t_now), z_ground, z_next, foot)
 
     def _next_after(self, plan: StancePlan, t_now: float) -> StancePlan:
         pos, vel = plan.next_touchdown_state(self.params.gravity)
-        return self._plan(other_leg(plan.leg), plan.t_next_touchdown, pos, vel, t_now)
+        if plan.ground is None:
+            return self._plan(other_leg(plan.leg), plan.t_next_touchdown, pos, vel, t_now)
+        return self._plan(other_leg(plan.leg), plan.t_next_touchdown, pos, vel, t_now,
+                          plan.ground.next)
+
+    def _replan_flight_on_terrain(self, t: float, com_pos: np.ndarray,
+                                  com_vel: np.ndarray) -> StancePlan:
+        """The flight-tick replan on terrain: the touch-down (3)-(7) is predicted for the ground
+        under the next foot target, which the plan of that stance gives; iterate to agreement."""
+        p = self.params
+        ground = self._first_ground
+        if ground is None:
+            ground = self.terrain.foothold(float(com_pos[0]), float(com_pos[1]))[2]
+        for _ in range(4):
+            td = predict_touchdown(com_pos, com_vel, ground, p.touchdown_height, p.apex_td_min,
+                                   p.gravity)
+            first = self._plan(self.machine.next_leg, t + td.dt_touchdown, td.pos, td.vel, t,
+                               ground)
+            if first.foot[2] == ground:
+                break
+            ground = float(first.foot[2])
+        self._first_ground = ground
+        self._td_height = ground + td.dz_touchdown
+        return first
 
     def replan_flight(self, t: float, com_pos: np.ndarray,
                       com_vel: np.ndarray) -> tuple[StancePlan, StancePlan]:
         """The flight-tick replan (Sec. III-F): predict the touch-down from the current state
         (3)-(7), plan the next stance, predict its take-off and flight, plan the one after."""
         p = self.params
+        if self.terrain is not None:
+            first = self._replan_flight_on_terrain(t, com_pos, com_vel)
+            return first, self._next_after(first, t)
         td = predict_touchdown(com_pos, com_vel, p.z_floor, p.touchdown_height, p.apex_td_min,
                                p.gravity)
         first = self._plan(self.machine.next_leg, t + td.dt_touchdown, td.pos, td.vel, t)
@@ -145,8 +189,14 @@ class BidPlanner:
         p = self.params
         machine = self.machine
         z, zdot = float(com_pos[2]), float(com_vel[2])
-        if not z > p.z_floor:
-            raise NoPlanError(f"CoM at z = {z:.4g} m is at or below the floor z = {p.z_floor:g} m",
+        terrain = self.terrain
+        if terrain is not None and (foot_contact is None or feet is None):
+            raise ConfigError("terrain", terrain.kind, "the template on terrain needs the sensed "
+                              "contacts and measured feet (foot_contact, feet)")
+        z_floor = p.z_floor if terrain is None else \
+            terrain.height(float(com_pos[0]), float(com_pos[1]))
+        if not z > z_floor:
+            raise NoPlanError(f"CoM at z = {z:.4g} m is at or below the floor z = {z_floor:g} m",
                               {"com_pos": np.array(com_pos), "com_vel": np.array(com_vel)})
         two_feet = self.two_feet
         if machine.stance_over():
@@ -171,7 +221,12 @@ class BidPlanner:
                 touched = bool(sensed) and machine.t_flight >= p.min_flight_time - 1e-9 * self.dt
             if touched:
                 machine.start_stance()
-                self.stance = self._plan(machine.next_leg, t, com_pos, com_vel, t)
+                if terrain is None:
+                    self.stance = self._plan(machine.next_leg, t, com_pos, com_vel, t)
+                else:  # the stance stands where its foot touched down
+                    self.stance = self._plan(machine.next_leg, t, com_pos, com_vel, t,
+                                             foot=np.asarray(feet[machine.next_leg], float))
+                    self._first_ground = None
 
         if machine.phase is Phase.STANCE:
             stance = self.stance
@@ -193,7 +248,8 @@ class BidPlanner:
                 else:
                     foot_refs[leg], foot_vel[leg], foot_acc[leg] = swing_state(
                         self.lift_pos[leg], first.foot + self._foot_offset(leg),
-                        self.lift_time[leg], first.t_start, t, self._lift_height(leg))
+                        self.lift_time[leg], first.t_start, t,
+                        self._lift_height(leg, first.foot))
             stance_legs = (LEFT, RIGHT) if stance is not None else ()
         else:
             for plan in (first, second):
@@ -202,7 +258,12 @@ class BidPlanner:
                     continue
                 foot_refs[leg], foot_vel[leg], foot_acc[leg] = swing_state(
                     self.lift_pos[leg], plan.foot, self.lift_time[leg], plan.t_start, t,
-                    self._lift_height(leg))
+                    self._lift_height(leg, plan.foot))
+                if terrain is not None and stance is None and plan is first \
+                        and z < self._td_height:
+                    # late: the ground is lower than planned; the leg keeps its touch-down
+                    # length and the foot reaches down with the falling CoM until it touches
+                    foot_refs[leg, 2] -= self._td_height - z
             if stance is not None:
                 foot_refs[stance.leg] = stance.foot
             stance_legs = (stance.leg,) if stance is not None else ()

@@ -13,6 +13,23 @@ from .vertical import plan_vertical
 
 TargetFn = Callable[[float, int], np.ndarray]
 """(absolute touch-down time [s], leg) -> desired CoM position (2,) [m] at that touch-down."""
+FootholdFn = Callable[[np.ndarray], tuple[float, float]]
+"""mean CMP (2,) [m] of a planned stance -> the foothold (x, y) [m] it must move to."""
+
+
+class StanceGround(NamedTuple):
+    """Ground heights [m] for one stance on terrain: ``stance``, under its foot (the plane of the
+    CMP (21) and the foot's z), and ``next``, under the next foot target (the touch-down height
+    (7) of the following flight is measured from it).  The apex (15) of the following flight is
+    Delta z_apex,des above the higher of the two (:attr:`apex`): a step up raises it."""
+
+    stance: float
+    next: float
+
+    @property
+    def apex(self) -> float:
+        """The ground the apex height Delta z_apex,des is measured from [m]."""
+        return max(self.stance, self.next)
 
 
 class StancePlan(NamedTuple):
@@ -21,7 +38,8 @@ class StancePlan(NamedTuple):
     ``coeffs`` (3, 6): x, y, z polynomials in t_s (2); ``foot`` (3,): mean CMP, the foot target
     (Sec. III-E); ``cmp_rms`` (x, y): RMS CMP deviation [m]; take-off state; ``flight_time`` T_f
     and ``dz_touchdown`` of the following flight; ``target_next`` (2,): the CoM position required
-    at the next touch-down (18).
+    at the next touch-down (18); ``ground``: the ground heights it was planned for on terrain
+    (None on the flat floor).
     """
 
     leg: int
@@ -35,6 +53,7 @@ class StancePlan(NamedTuple):
     flight_time: float
     dz_touchdown: float
     target_next: np.ndarray
+    ground: StanceGround | None = None
 
     @property
     def t_takeoff(self) -> float:
@@ -78,24 +97,48 @@ class StancePlan(NamedTuple):
 
 
 def plan_stance(params: TemplateParams, nodes: CmpNodes, leg: int, t_start: float,
-                pos_td: np.ndarray, vel_td: np.ndarray, target_fn: TargetFn) -> StancePlan:
+                pos_td: np.ndarray, vel_td: np.ndarray, target_fn: TargetFn,
+                ground: StanceGround | None = None,
+                foothold: FootholdFn | None = None) -> StancePlan:
     """Plan the stance of ``leg`` that starts at ``t_start`` from the touch-down state.
 
     Vertical first (8)-(17), then the flight time T_f of the following flight from the take-off
     state via (5)-(7), then x and y (18)-(27) towards ``target_fn(t_next_td, next leg)``.
+
+    On terrain, ``ground`` gives the ground heights (:class:`StanceGround`; None: the flat
+    floor ``template.z_floor``), and ``foothold`` may move the foot: when the mean CMP (22) of
+    the plan lies elsewhere than ``foothold(cmp_mean)``, the next touch-down position
+    chi_TD,2,des of (18) is chosen so that the mean CMP lands on the foothold.  The mean CMP is
+    affine in chi_TD,2,des (p~_chi of (27) is linear in it, and so is (22)), with the same slope
+    for x and y, so one probe plan gives the slope and a third plan the exact solution.
     """
     g, T = params.gravity, params.stance_time
-    vertical = plan_vertical(float(pos_td[2]), float(vel_td[2]), T, params.z_apex_des, g)
-    dz_td = touchdown_height(vertical.z_takeoff, vertical.zdot_takeoff, params.z_floor,
+    if ground is None:
+        z_stance, z_next, z_apex = params.z_floor, params.z_floor, params.z_apex_des
+    else:
+        z_stance, z_next, z_apex = ground.stance, ground.next, ground.apex + params.apex_height
+    vertical = plan_vertical(float(pos_td[2]), float(vel_td[2]), T, z_apex, g)
+    dz_td = touchdown_height(vertical.z_takeoff, vertical.zdot_takeoff, z_next,
                              params.touchdown_height, params.apex_td_min, g)  # (7)
     flight_time = time_to_touchdown(vertical.z_takeoff, vertical.zdot_takeoff,
-                                    params.z_floor + dz_td, g)  # (5), (6)
+                                    z_next + dz_td, g)  # (5), (6)
     next_leg = 1 - leg
     target = target_fn(t_start + T + flight_time, next_leg)
     (cx, cy), cmp_mean, cmp_rms = focus_horizontal(pos_td, vel_td, target, flight_time,
-                                                   vertical.coeffs, nodes, params.z_floor)
+                                                   vertical.coeffs, nodes, z_stance)
+    if foothold is not None:
+        goal = np.array(foothold(np.array(cmp_mean)), dtype=float)
+        miss = goal - np.array(cmp_mean)
+        if miss @ miss > 1e-24:
+            # d cmp_mean / d chi_TD,2,des, the same for x and y: probe with target + 1 m
+            _, probe, _ = focus_horizontal(pos_td, vel_td, np.asarray(target) + 1.0, flight_time,
+                                           vertical.coeffs, nodes, z_stance)
+            slope = probe[0] - cmp_mean[0]
+            target = np.asarray(target) + miss / slope
+            (cx, cy), cmp_mean, cmp_rms = focus_horizontal(pos_td, vel_td, target, flight_time,
+                                                           vertical.coeffs, nodes, z_stance)
     coeffs = np.array((cx, cy, vertical.coeffs))
     takeoff = coeffs @ nodes.end_rows  # (3, 2): position and velocity at t_s = T_s
-    foot = np.array((cmp_mean[0], cmp_mean[1], params.z_floor))
+    foot = np.array((cmp_mean[0], cmp_mean[1], z_stance))
     return StancePlan(leg, t_start, T, coeffs, foot, tuple(cmp_rms), takeoff[:, 0],
-                      takeoff[:, 1], flight_time, dz_td, target)
+                      takeoff[:, 1], flight_time, dz_td, target, ground)

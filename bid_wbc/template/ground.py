@@ -1,0 +1,70 @@
+"""The template on terrain: which ground each planned stance and flight is measured from.
+
+On the flat floor every height of the template is measured from ``template.z_floor``.  On
+terrain (a :class:`bid_wbc.terrain.Terrain`) the planner asks this module instead:
+
+* a stance's ground z_g is the height under its foot: the measured foot at touch-down (the
+  plant senses the contact where the foot really is), the terrain under the foothold for a
+  previewed stance;
+* the ground of the following touch-down z_g,2 is the terrain under the next foot target,
+  estimated as the foothold nearest to chi_TD,2,des + chidot_TO T_s / 2 (the CoM at the next
+  touch-down (18) plus half a stance of its take-off velocity: where the next mean CMP lies);
+  the touch-down height Delta z_TD of (7) and the flight time (5), (6) are measured from it;
+* the apex (15) of the flight is Delta z_apex,des above max(z_g, z_g,2): running down keeps the
+  stance's apex, a step up (a box) raises it by the step;
+* each foot target moves to the nearest foothold (:meth:`Terrain.foothold`), and chi_TD,2,des of
+  (18) is then chosen so that the stance's mean CMP (22) lands on it (:func:`plan_stance`).
+
+These heights depend on the plan they shape (the foot target depends on T_f, T_f on the ground
+under the foot target), so :func:`plan_on_terrain` iterates the plan to a fixed point (it stops
+when the grounds repeat, at most :data:`MAX_ITERATIONS` plans).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..config import TemplateParams
+from .horizontal import CmpNodes
+from .stance import StanceGround, StancePlan, TargetFn, plan_stance
+
+MAX_ITERATIONS = 4
+
+
+def next_foot_estimate(plan: StancePlan) -> tuple[float, float]:
+    """Where the foot after ``plan`` will be, (x, y) [m]: chi_TD,2,des + chidot_TO T_s / 2."""
+    half = 0.5 * plan.stance_time
+    return (float(plan.target_next[0] + plan.takeoff_vel[0] * half),
+            float(plan.target_next[1] + plan.takeoff_vel[1] * half))
+
+
+def plan_on_terrain(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, t_start: float,
+                    pos_td: np.ndarray, vel_td: np.ndarray, target_fn: TargetFn,
+                    z_stance: float, z_next: float | None = None,
+                    foot: np.ndarray | None = None) -> StancePlan:
+    """Plan a stance on ``terrain`` (module docstring).
+
+    ``z_stance`` [m]: the ground under the foot (a guess for a previewed stance, refined from its
+    foothold); ``z_next``: a guess of the ground under the next foot (default ``z_stance``);
+    ``foot`` (3,): the measured foot of a stance that has touched down (its mean CMP is put
+    there and its ground is the foot's z).
+    """
+    if foot is not None:
+        fixed = (float(foot[0]), float(foot[1]))
+        z_stance = float(foot[2])
+
+        def foothold(cmp):
+            return fixed
+    else:
+        def foothold(cmp):
+            return terrain.foothold(float(cmp[0]), float(cmp[1]))[:2]
+    z_next = z_stance if z_next is None else z_next
+    for _ in range(MAX_ITERATIONS):
+        plan = plan_stance(params, nodes, leg, t_start, pos_td, vel_td, target_fn,
+                           StanceGround(z_stance, z_next), foothold)
+        new_stance = z_stance if foot is not None else \
+            terrain.height(float(plan.foot[0]), float(plan.foot[1]))
+        new_next = terrain.foothold(*next_foot_estimate(plan))[2]
+        if new_stance == z_stance and new_next == z_next:
+            break
+        z_stance, z_next = new_stance, new_next
+    return plan

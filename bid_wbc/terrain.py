@@ -1,0 +1,308 @@
+"""Terrain: the ground height under any point and the footholds a foot may land on.
+
+A scenario's ``[terrain]`` table (see :func:`terrain_from_table`) gives one of four kinds;
+heights are world z [m], the path runs along +x:
+
+* ``flat`` (default): the template's flat floor ``template.z_floor``, nothing else.  A run with
+  ``kind = "flat"`` is the run without a ``[terrain]`` table, to the bit.
+* ``steps``: ``steps = [[x_start, x_end, height], ...]`` (non-overlapping, x_start < x_end): the
+  ground is ``height`` for x_start <= x < x_end and ``floor`` elsewhere (stairs, a curb).
+* ``stones``: stepping stones ``[[terrain.stone]]`` with ``centre = [x, y]``, ``height`` and
+  either ``radius`` (a disc) or ``size = [lx, ly]`` (a rectangle), or a seeded random row
+  ``[terrain.random]`` (:func:`random_stones`); between them the ground is a void at
+  ``gap_depth``.
+* ``boxes``: boxes ``[[terrain.box]]`` with ``centre = [x, y]``, ``size = [lx, ly]`` and the
+  ``height`` of their top, standing on the ``floor``.
+
+``margin`` [m] (default 0.05): a foothold keeps at least this distance from every edge where
+the ground height changes (:meth:`Terrain.foothold`).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import ConfigError
+from .tomlio import check_keys, finite_float, number
+
+KINDS = ("flat", "steps", "stones", "boxes")
+DEFAULT_MARGIN = 0.05
+MAX_ITEMS = 10_000
+"""Most steps, stones or boxes of one terrain."""
+
+
+@dataclass(frozen=True)
+class Patch:
+    """A raised (or lowered) horizontal patch: a disc (``radius``) or an axis-aligned rectangle
+    (``half`` half-sizes), top at ``height`` [m]."""
+
+    centre: tuple[float, float]
+    height: float
+    radius: float | None = None
+    half: tuple[float, float] | None = None
+
+    def signed_distance(self, x: float, y: float) -> float:
+        """Distance [m] from (x, y) to the patch's edge, negative inside."""
+        dx, dy = x - self.centre[0], y - self.centre[1]
+        if self.radius is not None:
+            return math.hypot(dx, dy) - self.radius
+        qx, qy = abs(dx) - self.half[0], abs(dy) - self.half[1]
+        outside = math.hypot(max(qx, 0.0), max(qy, 0.0))
+        return outside + min(max(qx, qy), 0.0)
+
+    def nearest_inside(self, x: float, y: float, margin: float) -> tuple[float, float]:
+        """The point at least ``margin`` inside the edge nearest to (x, y) (the centre when the
+        patch is smaller than the margin)."""
+        cx, cy = self.centre
+        dx, dy = x - cx, y - cy
+        if self.radius is not None:
+            r = max(self.radius - margin, 0.0)
+            d = math.hypot(dx, dy)
+            if d <= r:
+                return x, y
+            return cx + dx * r / d, cy + dy * r / d
+        hx, hy = max(self.half[0] - margin, 0.0), max(self.half[1] - margin, 0.0)
+        return cx + min(max(dx, -hx), hx), cy + min(max(dy, -hy), hy)
+
+    def nearest_outside(self, x: float, y: float, margin: float) -> tuple[float, float]:
+        """The point at least ``margin`` outside the edge nearest to (x, y) (rectangles: across
+        the nearest side)."""
+        cx, cy = self.centre
+        dx, dy = x - cx, y - cy
+        if self.radius is not None:
+            r = self.radius + margin
+            d = math.hypot(dx, dy)
+            if d >= r:
+                return x, y
+            if d == 0.0:
+                return cx + r, cy
+            return cx + dx * r / d, cy + dy * r / d
+        hx, hy = self.half[0] + margin, self.half[1] + margin
+        if abs(dx) >= hx or abs(dy) >= hy:
+            return x, y
+        if hx - abs(dx) <= hy - abs(dy):
+            return cx + math.copysign(hx, dx if dx else 1.0), y
+        return x, cy + math.copysign(hy, dy if dy else 1.0)
+
+
+@dataclass(frozen=True)
+class Terrain:
+    """The ground of a run (see the module docstring); ``floor`` [m] is the ground where no step,
+    stone or box is (the void's depth for stones)."""
+
+    kind: str = "flat"
+    floor: float = 0.0
+    steps: tuple[tuple[float, float, float], ...] = ()
+    patches: tuple[Patch, ...] = ()
+    margin: float = DEFAULT_MARGIN
+    _edges: np.ndarray = field(default=None, repr=False, compare=False)  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ConfigError("terrain.kind", self.kind, f"one of {', '.join(KINDS)}")
+        if self.steps:
+            edges = sorted({x for x0, x1, _ in self.steps for x in (x0, x1)})
+            object.__setattr__(self, "_edges", np.array(edges))
+
+    @property
+    def is_flat(self) -> bool:
+        """True for the template's flat floor (no terrain machinery at all)."""
+        return self.kind == "flat"
+
+    def height(self, x: float, y: float) -> float:
+        """Ground height z [m] under (x, y)."""
+        for x0, x1, h in self.steps:
+            if x0 <= x < x1:
+                return h
+        for patch in self.patches:
+            if patch.signed_distance(x, y) <= 0.0:
+                return patch.height
+        return self.floor
+
+    def edge_distance(self, x: float, y: float) -> float:
+        """Distance [m] from (x, y) to the nearest edge where the ground height changes
+        (inf on flat ground); for stones the distance to the edge of the nearest stone."""
+        best = math.inf
+        if self._edges is not None:
+            best = float(np.min(np.abs(self._edges - x)))
+        for patch in self.patches:
+            best = min(best, abs(patch.signed_distance(x, y)))
+        return best
+
+    def foothold(self, x: float, y: float) -> tuple[float, float, float]:
+        """The foothold (x, y, z) nearest to (x, y) that keeps ``margin`` from every edge.
+
+        Steps: x is moved out of the band |x - edge| < margin to its nearer side.  Stones: the
+        nearest point at least ``margin`` inside the nearest stone.  Boxes: a point within
+        ``margin`` of a box's rim moves onto the box or off it, whichever is nearer.
+        """
+        m = self.margin
+        if self.kind == "steps":
+            for edge in self._edges:
+                if abs(x - edge) < m:
+                    x = float(edge - m if x < edge else edge + m)
+                    break
+        elif self.kind == "stones":
+            stone = min(self.patches, key=lambda p: p.signed_distance(x, y))
+            x, y = stone.nearest_inside(x, y, m)
+            return x, y, stone.height
+        elif self.kind == "boxes":
+            for box in self.patches:
+                d = box.signed_distance(x, y)
+                if abs(d) < m:
+                    x, y = box.nearest_inside(x, y, m) if d < 0 else box.nearest_outside(x, y, m)
+                    break
+        return x, y, self.height(x, y)
+
+    def offset(self, dz: float) -> "Terrain":
+        """This terrain raised by ``dz`` [m] everywhere (the plant's floor under a floor fault)."""
+        return Terrain(self.kind, self.floor + dz,
+                       tuple((x0, x1, h + dz) for x0, x1, h in self.steps),
+                       tuple(Patch(p.centre, p.height + dz, p.radius, p.half)
+                             for p in self.patches), self.margin)
+
+
+def flat(z_floor: float = 0.0) -> Terrain:
+    """The flat floor at ``z_floor`` [m]."""
+    return Terrain("flat", float(z_floor))
+
+
+def random_stones(count: int = 30, seed: int = 0, radius: float = 0.1,
+                  spacing: tuple[float, float] = (0.5, 0.9), lateral: float = 0.15,
+                  height: float = 0.1, start: float = 0.0) -> tuple[Patch, ...]:
+    """A seeded row of ``count`` round stones along +x: the first at x = ``start`` on the path,
+    then each ``spacing`` (uniform in [lo, hi]) further, offset sideways uniformly within
+    +-``lateral`` and with heights uniform within +-``height`` [m]
+    (``numpy.random.default_rng(seed)``)."""
+    rng = np.random.default_rng(seed)
+    gaps = rng.uniform(spacing[0], spacing[1], count - 1)
+    xs = start + np.concatenate(([0.0], np.cumsum(gaps)))
+    ys = rng.uniform(-lateral, lateral, count)
+    zs = rng.uniform(-height, height, count)
+    ys[0] = zs[0] = 0.0  # the run starts on a stone at floor level
+    return tuple(Patch((float(x), float(y)), float(z), radius=radius)
+                 for x, y, z in zip(xs, ys, zs))
+
+
+def _pair(value, name: str, source, positive: bool = False) -> tuple[float, float]:
+    if not isinstance(value, list) or len(value) != 2:
+        raise ConfigError(name, value, "two numbers", source)
+    return tuple(finite_float(v, name, source, minimum=0.0 if positive else None,  # type: ignore
+                              strict_min=positive) for v in value)
+
+
+def _patch(table, name: str, source, round_ok: bool) -> Patch:
+    if not isinstance(table, dict):
+        raise ConfigError(name, table, "a table with centre, height and "
+                          + ("radius or size" if round_ok else "size"), source)
+    check_keys(table, {"centre", "height", "radius", "size"} if round_ok
+               else {"centre", "height", "size"}, name, source)
+    if "centre" not in table:
+        raise ConfigError(f"{name}.centre", None, "required value is missing", source)
+    centre = _pair(table["centre"], f"{name}.centre", source)
+    height = number(table, "height", name, source)
+    if round_ok and ("radius" in table) == ("size" in table):
+        raise ConfigError(f"{name}.radius", table.get("radius"),
+                          "give exactly one of radius (a disc) or size = [lx, ly] (a rectangle)",
+                          source)
+    if round_ok and "radius" in table:
+        return Patch(centre, height, radius=number(table, "radius", name, source, minimum=0.0,
+                                                     strict_min=True))
+    if "size" not in table:
+        raise ConfigError(f"{name}.size", None, "required value is missing", source)
+    lx, ly = _pair(table["size"], f"{name}.size", source, positive=True)
+    return Patch(centre, height, half=(0.5 * lx, 0.5 * ly))
+
+
+def _items(table, key: str, source) -> list:
+    items = table.get(key, [])
+    if not isinstance(items, list):
+        raise ConfigError(f"terrain.{key}", items, "an array", source)
+    if len(items) > MAX_ITEMS:
+        raise ConfigError(f"terrain.{key}", f"{len(items)} items", f"at most {MAX_ITEMS}", source)
+    return items
+
+
+def terrain_from_table(table: dict, source: str | None = None,
+                       z_floor: float = 0.0) -> Terrain:
+    """Validate a scenario's ``[terrain]`` table (module docstring); every error names the
+    field.  ``z_floor``: the default ``floor`` (the template's floor)."""
+    if not isinstance(table, dict):
+        raise ConfigError("terrain", table, "must be a table", source)
+    kind = table.get("kind", "flat")
+    if kind not in KINDS:
+        raise ConfigError("terrain.kind", kind, f"one of {', '.join(KINDS)}", source)
+    common = {"kind", "margin"}
+    allowed = {"flat": common, "steps": common | {"steps", "floor"},
+               "stones": common | {"stone", "random", "gap_depth"},
+               "boxes": common | {"box", "floor"}}[kind]
+    check_keys(table, allowed, "terrain", source)
+    margin = number(table, "margin", "terrain", source, default=DEFAULT_MARGIN, minimum=0.0)
+    if kind == "flat":
+        return Terrain("flat", float(z_floor), margin=margin)
+    if kind == "steps":
+        floor = number(table, "floor", "terrain", source, default=z_floor)
+        rows = _items(table, "steps", source)
+        if not rows:
+            raise ConfigError("terrain.steps", rows,
+                              "a non-empty list of [x_start, x_end, height] rows", source)
+        steps = []
+        for i, row in enumerate(rows):
+            name = f"terrain.steps[{i}]"
+            if not isinstance(row, list) or len(row) != 3:
+                raise ConfigError(name, row, "[x_start, x_end, height] (three numbers)", source)
+            x0, x1, h = (finite_float(v, name, source) for v in row)
+            if not x1 > x0:
+                raise ConfigError(name, row, "x_end must be > x_start", source)
+            steps.append((x0, x1, h))
+        steps.sort()
+        for (a0, a1, _), (b0, _, _), i in zip(steps, steps[1:], range(len(steps))):
+            if b0 < a1:
+                raise ConfigError("terrain.steps", [list(s) for s in steps[i:i + 2]],
+                                  "steps must not overlap", source)
+        return Terrain("steps", floor, tuple(steps), margin=margin)
+    if kind == "stones":
+        gap = number(table, "gap_depth", "terrain", source, default=z_floor - 1.0)
+        stones = [_patch(s, f"terrain.stone[{i}]", source, True)
+                  for i, s in enumerate(_items(table, "stone", source))]
+        if "random" in table:
+            gen = table["random"]
+            if not isinstance(gen, dict):
+                raise ConfigError("terrain.random", gen, "must be a table", source)
+            check_keys(gen, {"count", "seed", "radius", "spacing", "lateral", "height", "start"},
+                       "terrain.random", source)
+            for key in ("count", "seed"):
+                value = gen.get(key, 30 if key == "count" else 0)
+                if isinstance(value, bool) or not isinstance(value, int) \
+                        or not (value >= (2 if key == "count" else 0)) or value > MAX_ITEMS:
+                    raise ConfigError(f"terrain.random.{key}", value,
+                                      "an integer from 2 to 10000" if key == "count"
+                                      else "an integer >= 0", source)
+            spacing = _pair(gen.get("spacing", [0.5, 0.9]), "terrain.random.spacing", source,
+                            positive=True)
+            if spacing[1] < spacing[0]:
+                raise ConfigError("terrain.random.spacing", list(spacing), "[min, max], min <= max",
+                                  source)
+            stones.extend(random_stones(
+                gen.get("count", 30), gen.get("seed", 0),
+                number(gen, "radius", "terrain.random", source, default=0.1, minimum=0.0,
+                       strict_min=True), spacing,
+                number(gen, "lateral", "terrain.random", source, default=0.15, minimum=0.0),
+                number(gen, "height", "terrain.random", source, default=0.1, minimum=0.0),
+                number(gen, "start", "terrain.random", source, default=0.0)))
+        if not stones:
+            raise ConfigError("terrain.stone", [], "at least one stone ([[terrain.stone]] or "
+                              "[terrain.random])", source)
+        if any(s.height <= gap for s in stones):
+            low = min(s.height for s in stones)
+            raise ConfigError("terrain.gap_depth", gap,
+                              f"must be below every stone (lowest top {low:g} m)", source)
+        return Terrain("stones", gap, patches=tuple(stones), margin=margin)
+    floor = number(table, "floor", "terrain", source, default=z_floor)
+    boxes = [_patch(b, f"terrain.box[{i}]", source, False)
+             for i, b in enumerate(_items(table, "box", source))]
+    if not boxes:
+        raise ConfigError("terrain.box", [], "at least one [[terrain.box]]", source)
+    return Terrain("boxes", floor, patches=tuple(boxes), margin=margin)
