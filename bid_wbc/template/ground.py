@@ -15,6 +15,8 @@ terrain (a :class:`bid_wbc.terrain.Terrain`) the planner asks this module instea
 * each foot target moves to the nearest foothold (:meth:`Terrain.foothold`), and chi_TD,2,des of
   (18) is then chosen so that the stance's mean CMP (22) lands on it (:func:`plan_stance`).
 
+Stepping stones plan in :mod:`bid_wbc.template.stones`.
+
 These heights depend on the plan they shape (the foot target depends on T_f, T_f on the ground
 under the foot target), so :func:`plan_on_terrain` iterates the plan to a fixed point (it stops
 when the grounds repeat, at most :data:`MAX_ITERATIONS` plans).
@@ -24,8 +26,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..config import TemplateParams
+from ..errors import NoPlanError
+from .flight import time_to_touchdown, touchdown_height
 from .horizontal import CmpNodes
 from .stance import StanceGround, StancePlan, TargetFn, plan_stance
+from .vertical import plan_vertical
 
 MAX_ITERATIONS = 4
 
@@ -40,14 +45,19 @@ def next_foot_estimate(plan: StancePlan) -> tuple[float, float]:
 def plan_on_terrain(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, t_start: float,
                     pos_td: np.ndarray, vel_td: np.ndarray, target_fn: TargetFn,
                     z_stance: float, z_next: float | None = None,
-                    foot: np.ndarray | None = None) -> StancePlan:
+                    foot: np.ndarray | None = None, speed: float = 0.0) -> StancePlan:
     """Plan a stance on ``terrain`` (module docstring).
 
     ``z_stance`` [m]: the ground under the foot (a guess for a previewed stance, refined from its
     foothold); ``z_next``: a guess of the ground under the next foot (default ``z_stance``);
     ``foot`` (3,): the measured foot of a stance that has touched down (its mean CMP is put
-    there and its ground is the foot's z).
+    there and its ground is the foot's z); ``speed`` [m/s]: on stepping stones, the running
+    speed u (0: keep the design apex height).
     """
+    if terrain.kind == "stones":
+        from .stones import plan_on_stones
+
+        return plan_on_stones(params, nodes, terrain, leg, t_start, pos_td, vel_td, speed, foot)
     if foot is not None:
         fixed = (float(foot[0]), float(foot[1]))
         z_stance = float(foot[2])
@@ -68,3 +78,44 @@ def plan_on_terrain(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, 
             break
         z_stance, z_next = new_stance, new_next
     return plan
+
+APEX_RANGE = 0.5
+"""Stepping stones: the apex may rise up to this much above the touch-down height [m]."""
+
+
+def flight_time_for_apex(params: TemplateParams, z_td: float, zdot_td: float,
+                         ground: StanceGround) -> float:
+    """T_f [s] of the flight after the stance planned from (z_td, zdot_td) for ``ground``
+    (its apex height included): (8)-(17), then (5)-(7)."""
+    g = params.gravity
+    vertical = plan_vertical(z_td, zdot_td, params.stance_time,
+                             ground.apex + ground.apex_height, g)
+    dz_td = touchdown_height(vertical.z_takeoff, vertical.zdot_takeoff, ground.next,
+                             params.touchdown_height, params.apex_td_min, g)
+    return time_to_touchdown(vertical.z_takeoff, vertical.zdot_takeoff, ground.next + dz_td, g)
+
+
+def apex_for_flight_time(params: TemplateParams, z_td: float, zdot_td: float,
+                         ground: StanceGround, flight_time: float) -> float:
+    """The apex height above ``ground.apex`` [m] whose flight lasts ``flight_time`` [s]
+    (bisection: T_f grows with the apex), clamped to Delta z_TD,des + Delta_apex,TD,min ...
+    Delta z_TD,des + :data:`APEX_RANGE`."""
+    lo = params.touchdown_height + params.apex_td_min
+    hi = params.touchdown_height + APEX_RANGE
+
+    def duration(apex: float) -> float:
+        try:
+            return flight_time_for_apex(params, z_td, zdot_td, ground._replace(apex_height=apex))
+        except NoPlanError:
+            return -np.inf  # unreachable from this touch-down: counts as too low
+    if duration(lo) >= flight_time:
+        return lo
+    if duration(hi) <= flight_time:
+        return hi
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        if duration(mid) < flight_time:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)

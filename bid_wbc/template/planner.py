@@ -130,7 +130,8 @@ class BidPlanner:
             return plan_stance(self.params, self.nodes, leg, t_start, pos, vel,
                                self._target(t_now))
         return plan_on_terrain(self.params, self.nodes, self.terrain, leg, t_start, pos, vel,
-                               self._target(t_now), z_ground, z_next, foot)
+                               self._target(t_now), z_ground, z_next, foot,
+                               float(np.hypot(*self.joystick.vel)))
 
     def _next_after(self, plan: StancePlan, t_now: float) -> StancePlan:
         pos, vel = plan.next_touchdown_state(self.params.gravity)

@@ -21,10 +21,12 @@ class StanceGround(NamedTuple):
     """Ground heights [m] for one stance on terrain: ``stance``, under its foot (the plane of the
     CMP (21) and the foot's z), and ``next``, under the next foot target (the touch-down height
     (7) of the following flight is measured from it).  The apex (15) of the following flight is
-    Delta z_apex,des above the higher of the two (:attr:`apex`): a step up raises it."""
+    ``apex_height`` (default Delta z_apex,des) above the higher of the two (:attr:`apex`): a
+    step up raises it."""
 
     stance: float
     next: float
+    apex_height: float | None = None
 
     @property
     def apex(self) -> float:
@@ -116,7 +118,9 @@ def plan_stance(params: TemplateParams, nodes: CmpNodes, leg: int, t_start: floa
     if ground is None:
         z_stance, z_next, z_apex = params.z_floor, params.z_floor, params.z_apex_des
     else:
-        z_stance, z_next, z_apex = ground.stance, ground.next, ground.apex + params.apex_height
+        z_stance, z_next = ground.stance, ground.next
+        z_apex = ground.apex + (params.apex_height if ground.apex_height is None
+                                else ground.apex_height)
     vertical = plan_vertical(float(pos_td[2]), float(vel_td[2]), T, z_apex, g)
     dz_td = touchdown_height(vertical.z_takeoff, vertical.zdot_takeoff, z_next,
                              params.touchdown_height, params.apex_td_min, g)  # (7)
