@@ -131,18 +131,25 @@ class Terrain:
             best = min(best, abs(patch.signed_distance(x, y)))
         return best
 
-    def foothold(self, x: float, y: float) -> tuple[float, float, float]:
+    def foothold(self, x: float, y: float,
+                 prefer: float | None = None) -> tuple[float, float, float]:
         """The foothold (x, y, z) nearest to (x, y) that keeps ``margin`` from every edge.
 
         Steps: x is moved out of the band |x - edge| < margin to its nearer side.  Stones: the
         nearest point at least ``margin`` inside the nearest stone.  Boxes: a point within
-        ``margin`` of a box's rim moves onto the box or off it, whichever is nearer.
+        ``margin`` of a box's rim moves onto the box or off it, whichever is nearer.  In such a
+        band ``prefer`` [m] picks the side of that ground height instead of the nearer one.
         """
         m = self.margin
         if self.kind == "steps":
             for edge in self._edges:
                 if abs(x - edge) < m:
-                    x = float(edge - m if x < edge else edge + m)
+                    below, above = float(edge - m), float(edge + m)
+                    x = below if x < edge else above
+                    if prefer is not None and self.height(x, y) != prefer:
+                        other = above if x == below else below
+                        if self.height(other, y) == prefer:
+                            x = other
                     break
         elif self.kind == "stones":
             stone = min(self.patches, key=lambda p: p.signed_distance(x, y))
@@ -152,7 +159,8 @@ class Terrain:
             for box in self.patches:
                 d = box.signed_distance(x, y)
                 if abs(d) < m:
-                    x, y = box.nearest_inside(x, y, m) if d < 0 else box.nearest_outside(x, y, m)
+                    inside = d < 0 if prefer is None else prefer == box.height
+                    x, y = box.nearest_inside(x, y, m) if inside else box.nearest_outside(x, y, m)
                     break
         return x, y, self.height(x, y)
 

@@ -45,14 +45,16 @@ def next_foot_estimate(plan: StancePlan) -> tuple[float, float]:
 def plan_on_terrain(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, t_start: float,
                     pos_td: np.ndarray, vel_td: np.ndarray, target_fn: TargetFn,
                     z_stance: float, z_next: float | None = None,
-                    foot: np.ndarray | None = None, speed: float = 0.0) -> StancePlan:
+                    foot: np.ndarray | None = None, speed: float = 0.0,
+                    prefer: bool = False) -> StancePlan:
     """Plan a stance on ``terrain`` (module docstring).
 
     ``z_stance`` [m]: the ground under the foot (a guess for a previewed stance, refined from its
     foothold); ``z_next``: a guess of the ground under the next foot (default ``z_stance``);
     ``foot`` (3,): the measured foot of a stance that has touched down (its mean CMP is put
     there and its ground is the foot's z); ``speed`` [m/s]: on stepping stones, the running
-    speed u (0: keep the design apex height).
+    speed u (0: keep the design apex height); ``prefer``: a foot target at an edge takes the side
+    of height ``z_stance`` (makes a prediction that flips between two sides consistent).
     """
     if terrain.kind == "stones":
         from .stones import plan_on_stones
@@ -65,12 +67,23 @@ def plan_on_terrain(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, 
         def foothold(cmp):
             return fixed
     else:
+        side = z_stance if prefer else None
+
         def foothold(cmp):
-            return terrain.foothold(float(cmp[0]), float(cmp[1]))[:2]
+            return terrain.foothold(float(cmp[0]), float(cmp[1]), side)[:2]
     z_next = z_stance if z_next is None else z_next
+    plan = None
     for _ in range(MAX_ITERATIONS):
-        plan = plan_stance(params, nodes, leg, t_start, pos_td, vel_td, target_fn,
-                           StanceGround(z_stance, z_next), foothold)
+        try:
+            plan = plan_stance(params, nodes, leg, t_start, pos_td, vel_td, target_fn,
+                               StanceGround(z_stance, z_next), foothold)
+        except NoPlanError:
+            if plan is None:
+                raise
+            # no plan from this touch-down for the ground under the foot: report that ground
+            # (the flight replan then predicts the touch-down for it)
+            plan = plan._replace(foot=np.array((plan.foot[0], plan.foot[1], z_stance)))
+            break
         new_stance = z_stance if foot is not None else \
             terrain.height(float(plan.foot[0]), float(plan.foot[1]))
         new_next = terrain.foothold(*next_foot_estimate(plan))[2]

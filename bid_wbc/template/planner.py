@@ -125,13 +125,13 @@ class BidPlanner:
 
     def _plan(self, leg: int, t_start: float, pos: np.ndarray, vel: np.ndarray,
               t_now: float, z_ground: float | None = None, z_next: float | None = None,
-              foot: np.ndarray | None = None) -> StancePlan:
+              foot: np.ndarray | None = None, prefer: bool = False) -> StancePlan:
         if self.terrain is None:
             return plan_stance(self.params, self.nodes, leg, t_start, pos, vel,
                                self._target(t_now))
         return plan_on_terrain(self.params, self.nodes, self.terrain, leg, t_start, pos, vel,
                                self._target(t_now), z_ground, z_next, foot,
-                               float(np.hypot(*self.joystick.vel)))
+                               float(np.hypot(*self.joystick.vel)), prefer)
 
     def _next_after(self, plan: StancePlan, t_now: float) -> StancePlan:
         pos, vel = plan.next_touchdown_state(self.params.gravity)
@@ -148,11 +148,11 @@ class BidPlanner:
         ground = self._first_ground
         if ground is None:
             ground = self.terrain.foothold(float(com_pos[0]), float(com_pos[1]))[2]
-        for _ in range(4):
+        for attempt in range(4):  # the last attempts keep the foot on the predicted ground
             td = predict_touchdown(com_pos, com_vel, ground, p.touchdown_height, p.apex_td_min,
                                    p.gravity)
             first = self._plan(self.machine.next_leg, t + td.dt_touchdown, td.pos, td.vel, t,
-                               ground)
+                               ground, prefer=attempt >= 2)
             if first.foot[2] == ground:
                 break
             ground = float(first.foot[2])
