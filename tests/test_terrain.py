@@ -1,0 +1,210 @@
+"""Terrain acceptance (point mass, controllers/paper.toml, projection (29) as in the paper's
+figures): stairs, stepping stones, a box jump, the flat floor unchanged, the floor fault, and
+the validation of ``[terrain]`` tables.  Everything is measured from the log and the terrain
+geometry, not from the planner's internals."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bid_wbc.errors import ConfigError
+from bid_wbc.run import RunOptions, simulate
+from bid_wbc.scenario import load_scenario, scenario_from_dict
+from bid_wbc.sim.faults import Faults
+from bid_wbc.terrain import Terrain, terrain_from_table
+
+ROOT = Path(__file__).resolve().parents[1]
+OPTIONS = RunOptions(tracker="projection")
+APEX = 1.1  # Delta z_apex,des of controllers/paper.toml [m]
+
+
+def touchdowns(log) -> np.ndarray:
+    """Ticks at which a stance starts."""
+    leg = log["stance_leg"]
+    return np.flatnonzero((leg[1:] >= 0) & (leg[:-1] < 0)) + 1
+
+
+def stance_feet(log) -> np.ndarray:
+    """(n, 3) the stance foot at each touch-down [m]."""
+    leg = log["stance_leg"]
+    return np.array([log["foot_pos"][k, leg[k]] for k in touchdowns(log)])
+
+
+def flight_apexes(log) -> list[float]:
+    """Highest CoM of the flight after each stance [m] (None for a flight cut by the end)."""
+    leg, z = log["stance_leg"], log["com_pos"][:, 2]
+    starts = touchdowns(log)
+    apexes = []
+    for k, k_next in zip(starts, list(starts[1:]) + [None]):
+        flight = np.flatnonzero(leg[k:k_next] < 0) + k
+        apexes.append(float(z[flight].max()) if k_next is not None and len(flight) else None)
+    return apexes
+
+
+def steps_edges(terrain: Terrain) -> np.ndarray:
+    return np.array(sorted({x for x0, x1, _ in terrain.steps for x in (x0, x1)}))
+
+
+@pytest.fixture(scope="module")
+def stairs():
+    scenario = load_scenario("stairs_up_down")
+    return scenario, simulate("paper", scenario, OPTIONS)
+
+
+def test_stairs_no_fall_and_feet_on_treads(stairs):
+    scenario, result = stairs
+    terrain = scenario.terrain
+    assert result.summary["status"] == "ok", result.summary["reason"]
+    feet = stance_feet(result.log)
+    edges = steps_edges(terrain)
+    heights = [s[2] for s in terrain.steps]
+    # the run climbs all ten steps and comes down again
+    assert max(heights) == pytest.approx(1.0) and feet[:, 2].max() == pytest.approx(1.0)
+    assert feet[-1, 2] == 0.0 and feet[:, 0].max() > edges.max()
+    for foot in feet:
+        assert abs(foot[2] - terrain.height(foot[0], foot[1])) < 1e-9  # on the ground under it
+        assert np.min(np.abs(edges - foot[0])) >= 0.02, foot  # 2 cm in from every edge
+
+
+def test_stairs_apex_as_planned(stairs):
+    """From the 2nd step on, each flight's apex is within 5 mm of its planned apex: Delta
+    z_apex,des = 1.1 m above the higher of the two grounds the flight joins (the tread under the
+    stance foot before it and the one under the foot after it)."""
+    _, result = stairs
+    feet = stance_feet(result.log)
+    apexes = flight_apexes(result.log)
+    errors = []
+    for i in range(1, len(feet) - 1):
+        planned = APEX + max(feet[i, 2], feet[i + 1, 2])
+        errors.append(apexes[i] - planned)
+    assert len(errors) > 25
+    assert np.max(np.abs(errors)) < 0.005, np.max(np.abs(errors))
+
+
+def test_stepping_stones_every_foot_on_its_stone():
+    scenario = load_scenario("stepping_stones")
+    stones = scenario.terrain.patches
+    assert len(stones) == 30
+    xs = np.array([s.centre[0] for s in stones])
+    assert np.all((np.diff(xs) >= 0.5) & (np.diff(xs) <= 0.9))
+    assert max(abs(s.centre[1]) for s in stones) <= 0.15
+    assert max(abs(s.height) for s in stones) <= 0.1 and all(s.radius == 0.1 for s in stones)
+    result = simulate("paper", scenario, OPTIONS)
+    assert result.summary["status"] == "ok", result.summary["reason"]
+    feet = stance_feet(result.log)
+    visited = []
+    for foot in feet:
+        distance = [np.hypot(foot[0] - s.centre[0], foot[1] - s.centre[1]) for s in stones]
+        i = int(np.argmin(distance))
+        assert distance[i] <= stones[i].radius, (foot, i, distance[i])
+        assert foot[2] == pytest.approx(stones[i].height, abs=1e-9)
+        visited.append(i)
+    assert visited[-1] == 29 and sorted(set(visited)) == list(range(30))  # every stone, in order
+    assert visited == sorted(visited)
+    assert result.log["com_pos"][-1, 2] > stones[-1].height + 0.8  # still running, on the last
+
+
+def test_box_jump_no_fall():
+    scenario = load_scenario("box_jump")
+    box = scenario.terrain.patches[0]
+    assert box.height == 0.3 and 2 * box.half[0] == 2.0
+    result = simulate("paper", scenario, OPTIONS)
+    assert result.summary["status"] == "ok", result.summary["reason"]
+    feet = stance_feet(result.log)
+    on_box = feet[:, 2] == 0.3
+    assert on_box.sum() >= 3  # ran across the box
+    first, last = np.flatnonzero(on_box)[[0, -1]]
+    assert not on_box[:first].any() and not on_box[last + 1:].any() and last + 3 < len(feet)
+    for foot in feet:  # every foot on the ground under it, 2 cm from the box's rim
+        assert foot[2] == pytest.approx(scenario.terrain.height(foot[0], foot[1]), abs=1e-9)
+        assert abs(box.signed_distance(foot[0], foot[1])) >= 0.02
+    speed = result.log["com_vel"][touchdowns(result.log)[-3:], 0]
+    assert np.all(np.abs(speed - 1.0) < 0.05)  # back at the joystick speed after the jump down
+
+
+def test_flat_terrain_equals_no_terrain():
+    base = load_scenario("fig7_accelerate").with_overrides(duration=4.0)
+    flat = base.with_overrides(terrain=terrain_from_table({"kind": "flat"}))
+    a = simulate("paper", base, OPTIONS).log
+    b = simulate("paper", flat, OPTIONS).log
+    assert a.keys() == b.keys()
+    for key in a:
+        assert np.array_equal(a[key], b[key]), key
+
+
+@pytest.mark.parametrize("dz", [0.05, -0.05])
+def test_floor_fault_feet_land_on_the_changed_floor(dz):
+    scenario = load_scenario("fig7_accelerate").with_overrides(duration=6.0)
+    result = simulate("paper", scenario, RunOptions(tracker="projection",
+                                                    faults=Faults(floor_height=dz, floor_step=5)))
+    assert result.summary["status"] == "ok", result.summary["reason"]  # survives
+    heights = stance_feet(result.log)[:, 2]
+    assert np.all(heights[:4] == 0.0)
+    assert np.allclose(heights[4:], dz, atol=1e-12) and len(heights) > 10
+
+
+def test_floor_fault_zero_is_no_fault():
+    options = RunOptions(tracker="projection", faults=Faults(floor_height=0.0, floor_step=3))
+    scenario = load_scenario("fig7_accelerate").with_overrides(duration=1.0)
+    a = simulate("paper", scenario, OPTIONS).log
+    b = simulate("paper", scenario, options).log
+    assert all(np.array_equal(a[key], b[key]) for key in a)
+
+
+def test_other_faults_still_rejected():
+    with pytest.raises(ConfigError):
+        RunOptions(faults=Faults(floor_height=0.05, floor_step=2, mass_error=5.0))
+
+
+@pytest.mark.parametrize("table, field", [
+    ({"kind": "hills"}, "terrain.kind"),
+    ({"kind": "steps"}, "terrain.steps"),
+    ({"kind": "steps", "steps": [[1.0, 0.5, 0.1]]}, "terrain.steps[0]"),
+    ({"kind": "steps", "steps": [[0.0, 1.0]]}, "terrain.steps[0]"),
+    ({"kind": "steps", "steps": [[0.0, 1.0, 0.1], [0.5, 2.0, 0.2]]}, "terrain.steps"),
+    ({"kind": "steps", "steps": [[0.0, 1.0, "x"]]}, "terrain.steps[0]"),
+    ({"kind": "steps", "steps": [[0.0, 1.0, 0.1]], "height": 1.0}, "terrain.height"),
+    ({"kind": "flat", "margin": -0.1}, "terrain.margin"),
+    ({"kind": "stones"}, "terrain.stone"),
+    ({"kind": "stones", "stone": [{"centre": [0, 0], "height": 0.0}]}, "terrain.stone[0].radius"),
+    ({"kind": "stones", "stone": [{"centre": [0, 0], "height": 0.0, "radius": -1}]},
+     "terrain.stone[0].radius"),
+    ({"kind": "stones", "stone": [{"centre": [0], "height": 0.0, "radius": 0.1}]},
+     "terrain.stone[0].centre"),
+    ({"kind": "stones", "stone": [{"centre": [0, 0], "height": -2.0, "radius": 0.1}]},
+     "terrain.gap_depth"),
+    ({"kind": "stones", "random": {"count": 1}}, "terrain.random.count"),
+    ({"kind": "stones", "random": {"spacing": [0.9, 0.5]}}, "terrain.random.spacing"),
+    ({"kind": "stones", "random": {"colour": 1}}, "terrain.random.colour"),
+    ({"kind": "boxes"}, "terrain.box"),
+    ({"kind": "boxes", "box": [{"centre": [0, 0], "height": 0.3}]}, "terrain.box[0].size"),
+    ({"kind": "boxes", "box": [{"centre": [0, 0], "height": 0.3, "size": [1, 0]}]},
+     "terrain.box[0].size"),
+])
+def test_bad_terrain_tables_name_the_field(table, field):
+    with pytest.raises(ConfigError) as info:
+        scenario_from_dict({"duration": 1.0, "terrain": table}, "bad.toml")
+    assert info.value.field == field
+    assert "bad.toml" in str(info.value)
+
+
+def test_terrain_geometry():
+    terrain = terrain_from_table({"kind": "steps", "steps": [[1.0, 2.0, 0.1]], "margin": 0.05})
+    assert terrain.height(0.5, 0.0) == 0.0 and terrain.height(1.5, 3.0) == 0.1
+    assert terrain.foothold(0.98, 0.0) == (0.95, 0.0, 0.0)
+    assert terrain.foothold(1.01, 0.0) == (1.05, 0.0, 0.1)
+    assert terrain.foothold(0.98, 0.0, prefer=0.1) == (1.05, 0.0, 0.1)
+    boxes = terrain_from_table({"kind": "boxes",
+                                "box": [{"centre": [0, 0], "size": [2, 1], "height": 0.3}]})
+    assert boxes.height(0.9, 0.4) == 0.3 and boxes.height(1.1, 0.0) == 0.0
+    assert boxes.foothold(0.98, 0.0) == pytest.approx((0.95, 0.0, 0.3))
+    assert boxes.foothold(1.02, 0.0) == pytest.approx((1.05, 0.0, 0.0))
+    stones = terrain_from_table({"kind": "stones", "stone": [
+        {"centre": [0, 0], "radius": 0.1, "height": 0.05},
+        {"centre": [1, 0], "size": [0.2, 0.4], "height": -0.05}]})
+    assert stones.height(0.5, 0.0) == stones.floor == -1.0
+    assert stones.foothold(0.3, 0.0) == pytest.approx((0.05, 0.0, 0.05))
+    assert stones.foothold(0.8, 0.5) == pytest.approx((0.95, 0.15, -0.05))
+    assert stones.offset(0.1).height(0.0, 0.0) == pytest.approx(0.15)
