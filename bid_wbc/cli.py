@@ -293,8 +293,8 @@ class _LazyLiveView:
     ``seconds`` is the wall-clock time spent in the viewer (waiting for a browser, real-time
     pacing, drawing), which the printed compute rate leaves out."""
 
-    def __init__(self, mass: float, dt: float, robot: str):
-        self.mass, self.dt, self.robot = mass, dt, robot
+    def __init__(self, mass: float, dt: float, robot: str, terrain=None):
+        self.mass, self.dt, self.robot, self.terrain = mass, dt, robot, terrain
         self._view = None
         self.seconds = 0.0
 
@@ -315,7 +315,8 @@ class _LazyLiveView:
             print(f"Meshcat viewer: {url}", flush=True)
             print("waiting for a browser to open the viewer...", flush=True)
             self._view = LiveView(vis, mass=mass or self.mass, dt=self.dt, wait=True,
-                                  robot=self.robot if "q" in row else None)
+                                  robot=self.robot if "q" in row else None,
+                                  terrain=self.terrain)
         self._view.on_tick(row)
 
 
@@ -356,7 +357,7 @@ def _fell_note(summary: dict) -> str | None:
     return None
 
 
-def _run_page(log: dict, mass: float, note: str | None) -> str:
+def _run_page(log: dict, mass: float, note: str | None, terrain=None) -> str:
     """The HTML page of a run; a run that cannot be drawn (it diverged beyond the viewer's
     extent) gets a page that says why, so that the run's own outcome stands."""
     from .log import LogFormatError
@@ -364,7 +365,7 @@ def _run_page(log: dict, mass: float, note: str | None) -> str:
     from .viz.recording import render_html
 
     try:
-        return html_page(log, mass, note=note)
+        return html_page(log, mass, note=note, terrain=terrain)
     except LogFormatError as exc:
         return render_html([], note=f"{note or 'ok'}; not drawn: {exc}")
 
@@ -386,7 +387,8 @@ def cmd_run(args) -> int:
     check_run(controller, scenario, options)
     outputs = Outputs(args.out, args.html)
     try:
-        view = _LazyLiveView(controller.template.mass, scenario.dt, args.robot) \
+        view = _LazyLiveView(controller.template.mass, scenario.dt, args.robot,
+                             scenario.terrain) \
             if args.view else None
         started = time.perf_counter()
         result = simulate(controller, scenario, options,
@@ -404,7 +406,7 @@ def cmd_run(args) -> int:
             outputs.stage(out / "summary.json", lambda handle: handle.write(text.encode()))
         if args.html:
             mass = (_robot_mass(args.robot) if multibody else None) or controller.template.mass
-            page = _run_page(result.log, mass, _fell_note(summary))
+            page = _run_page(result.log, mass, _fell_note(summary), scenario.terrain)
             outputs.stage(args.html, lambda handle: handle.write(page.encode("utf-8")))
         outputs.commit()
     except BaseException:

@@ -112,12 +112,13 @@ def compress_animation(animation: Animation) -> None:
 
 def record(log: dict, mass: float, fps: float = 30.0, *, gravity: float = 9.81,
            style: Style | None = None, camera=DEFAULT_CAMERA, look_height: float = DEFAULT_LOOK_HEIGHT,
-           follow: bool = True, compress: bool = True, robot=None,
+           follow: bool = True, compress: bool = True, robot=None, terrain=None,
            ) -> tuple[meshcat.Visualizer, Scene, Animation]:
     """Build the scene and its animation (one frame per 1/fps of log time) on a RecordingWindow.
 
     A multibody log (with ``q``) draws its URDF robot (the log's ``robot`` entry, or ``robot``:
     a name, path or RobotModel); its visual geometry (primitives and meshes) is embedded.
+    ``terrain``: the run's :class:`bid_wbc.terrain.Terrain`, drawn on the ground.
 
     Returns (vis, scene, animation); ``vis.window`` is the :class:`RecordingWindow` and
     ``vis.static_html()`` the page.  Frame i shows tick ``frame_indices(log['t'], fps)[i]``.
@@ -125,7 +126,7 @@ def record(log: dict, mass: float, fps: float = 30.0, *, gravity: float = 9.81,
     _, model = check_log(log, robot)
     vis = meshcat.Visualizer(window=RecordingWindow(keep_commands=False))
     scene = Scene(vis, mass, gravity=gravity, style=style, follow=follow, camera=camera,
-                  look_height=look_height, robot=model)
+                  look_height=look_height, robot=model, terrain=terrain)
     scene.setup(bounds=log_bounds(log, scene.style.ground_margin),
                 nominal_path=decimate(np.asarray(log["joystick_pos"]), np.asarray(log["t"]), 0.05))
     indices = frame_indices(log["t"], fps)
@@ -154,7 +155,8 @@ def write_html(log: dict, path, mass: float, fps: float = 30.0, note: str | None
     """Write the run as a self-contained static HTML animation; return its path.
 
     ``note`` is shown over the view (the CLI passes "fell: <reason>" for a fallen run);
-    ``kwargs`` go to :func:`record` (gravity, style, camera, look_height, follow, robot).  The
+    ``kwargs`` go to :func:`record` (gravity, style, camera, look_height, follow, robot,
+    terrain).  The
     page is written to a temporary file beside ``path`` and renamed: never half a page.
     """
     page = html_page(log, mass, fps, note, **kwargs)

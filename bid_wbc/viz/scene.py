@@ -122,11 +122,15 @@ class Scene:
         A multibody robot (RobotModel, or a name / ``robot.toml`` path for
         ``bid_wbc.robot.load_robot``) drawn from its URDF at each row's ``q``; None (default)
         draws the paper's point mass with its massless legs.
+    terrain:
+        A :class:`bid_wbc.terrain.Terrain` drawn on the ground (steps as boxes across the path,
+        stones as cylinders down to their void, boxes); None or flat: the ground only.
     """
 
     def __init__(self, vis, mass: float, *, gravity: float = 9.81, style: Style | None = None,
                  root: str = "bid", follow: bool = True, look_height: float = DEFAULT_LOOK_HEIGHT,
-                 camera=DEFAULT_CAMERA, force_scale: float | None = None, robot=None):
+                 camera=DEFAULT_CAMERA, force_scale: float | None = None, robot=None,
+                 terrain=None):
         if not (np.isfinite(mass) and mass > 0):
             raise ConfigError("mass", mass, "a positive robot mass [kg]")
         if not (np.isfinite(gravity) and gravity > 0):
@@ -147,6 +151,7 @@ class Scene:
         self._sent: dict[str, tuple] = {}
         self._plan_segments = max(int(self.style.plan_points) - 1, 1)
         self.robot_layer = None
+        self.terrain = terrain
         if robot is not None:
             from .robot_layer import RobotLayer   # pinocchio only for URDF robots
             self.robot_layer = RobotLayer(robot)
@@ -187,6 +192,7 @@ class Scene:
             set_camera_position(vis, self.camera)
 
         self._setup_ground(bounds)
+        self._setup_terrain()
         com_radius = s.com_radius_multibody if self.multibody else s.com_radius
         node("com").set_object(mg.Sphere(com_radius), _phong(s.com, shininess=60))
         if self.multibody:
@@ -271,6 +277,33 @@ class Scene:
         points = points.astype(np.float32).T
         self.node("ground/grid").set_object(
             mg.LineSegments(mg.PointsGeometry(points), mg.LineBasicMaterial(color=s.ground_grid)))
+
+    def _setup_terrain(self) -> None:
+        """The terrain's solids, ``terrain/<i>`` (see the class docstring)."""
+        terrain = self.terrain
+        if terrain is None or terrain.is_flat:
+            return
+        s = self.style
+        material = _phong(s.terrain)
+        solids = []  # (geometry, centre) of each solid
+        for x0, x1, h in terrain.steps:
+            bottom = min(terrain.floor, h) - 0.02
+            solids.append((mg.Box([x1 - x0, s.terrain_width, h - bottom]),
+                           [(x0 + x1) / 2, 0.0, (h + bottom) / 2]))
+        for patch in terrain.patches:
+            bottom = min(terrain.floor, patch.height) - 0.02
+            depth = patch.height - bottom
+            centre = [patch.centre[0], patch.centre[1], (patch.height + bottom) / 2]
+            if patch.radius is not None:
+                solids.append((mg.Cylinder(depth, patch.radius), centre))
+            else:
+                solids.append((mg.Box([2 * patch.half[0], 2 * patch.half[1], depth]), centre))
+        upright = rotation_y_to([0.0, 0.0, 1.0])
+        for i, (geometry, centre) in enumerate(solids):
+            node = self.node(f"terrain/{i:04d}")
+            node.set_object(geometry, material)
+            cylinder = isinstance(geometry, mg.Cylinder)
+            node.set_transform(homogeneous(upright if cylinder else None, centre))
 
     def set_nominal_path(self, points_xy) -> None:
         """(Re)draw the joystick's nominal path as a ribbon on the ground."""

@@ -14,6 +14,8 @@ class Style:
     """Look of the scene: colours (0xRRGGBB) and sizes [m]."""
 
     ground: int = 0xDCC9A0          # sand; drawn unlit, so its pixels are exactly this colour
+    terrain: int = 0x8D99AE         # steps, stones and boxes of a terrain (slate)
+    terrain_width: float = 2.0      # width across the path of a step of a steps terrain [m]
     ground_grid: int = 0xB09A6C
     com: int = 0xD7263D             # crimson CoM body
     foot: int = 0x2B2D42
