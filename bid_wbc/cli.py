@@ -235,6 +235,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--multibody", action="store_true",
                      help="the point-mass template against biped3d in MuJoCo on the same "
                           "scenarios: multibody.md, multibody.json and figures")
+    rep.add_argument("--terrain", action="store_true",
+                     help="the terrain scenarios (stairs, stepping stones, box jump) and the "
+                          "floor fault: terrain.json and figures (with --docs: DOCS/img/terrain/)")
     return parser
 
 
@@ -500,6 +503,11 @@ def cmd_reproduce(args) -> int:
     check_out_dir(args.out, "--out")
     if args.docs is not None:
         check_out_dir(args.docs, "--docs")
+    if args.terrain:
+        from .reproduce.terrain import terrain_figures
+
+        terrain_figures(args.out, docs_dir=args.docs, quick=args.quick)
+        return EXIT_OK
     if args.multibody:
         from .reproduce.multibody import compare_multibody
 
