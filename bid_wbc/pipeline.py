@@ -28,6 +28,8 @@ from .template import Joystick, TemplateOutput
 from .tracking import DirectTracker, ProjectionTracker, WbcTracker, active_bits
 
 MAX_TILT = math.radians(60.0)  # a torso tilted further than this has fallen
+TERRAIN_LEG_LIMIT = 2.0
+"""On terrain the point mass falls when a stance leg is longer than this many Delta z_TD,des."""
 
 
 class TickResult(NamedTuple):
@@ -75,6 +77,7 @@ class PointMassPipeline:
                                     ground)
         # on terrain (a PlantGround) the feet land on the ground: the contact is sensed
         self.sensed_contact = ground is not None
+        self._leg_limit = TERRAIN_LEG_LIMIT * params.touchdown_height
         if tracker == "direct":
             self.tracker = DirectTracker()
         elif tracker == "projection":
@@ -115,6 +118,20 @@ class PointMassPipeline:
         return tick.f_contact
 
     def fall_reason(self, meas: Measurement) -> str | None:
+        """On terrain: a stance foot down in the void between stepping stones, or a stance leg
+        longer than :data:`TERRAIN_LEG_LIMIT` Delta z_TD,des (a foot the CoM has run away from)
+        has fallen.  On the flat floor the paper's point mass never falls here."""
+        plant = self.plant
+        ground = plant.ground
+        if ground is None or plant.stance_leg < 0:
+            return None
+        foot = plant.feet[plant.stance_leg]
+        if ground.terrain.kind == "stones" and foot[2] <= ground.current.floor + 1e-9:
+            return f"stance foot at ({foot[0]:.3f}, {foot[1]:.3f}) m missed the stones"
+        d = meas.q[:3] - foot
+        length = math.sqrt(d @ d)
+        if not length <= self._leg_limit:
+            return f"stance leg {length:.3g} m longer than {self._leg_limit:g} m on terrain"
         return None
 
     def write_log(self, arrays: dict, k: int, meas: Measurement, tick: TickResult,

@@ -104,6 +104,18 @@ def test_stepping_stones_every_foot_on_its_stone():
     assert visited[-1] == 29 and sorted(set(visited)) == list(range(30))  # every stone, in order
     assert visited == sorted(visited)
     assert result.log["com_pos"][-1, 2] > stones[-1].height + 0.8  # still running, on the last
+    assert result.summary["max_leg_length"] < 1.3
+
+
+def test_stepping_stones_too_fast_falls_with_a_reason():
+    """At 1.4 m/s a 0.5 m gap needs a flight shorter than Delta_apex,TD,min allows: the run
+    loses the stones and ends with a reason instead of running away."""
+    scenario = load_scenario("stepping_stones")
+    fast = scenario.with_overrides(joystick=scenario.joystick.overridden(speed=(1.4, 0.0)),
+                                   com_vel=(1.4, 0.0, 0.0), duration=8.0)
+    result = simulate("paper", fast, OPTIONS)
+    assert result.summary["status"] == "fell"
+    assert "on terrain" in result.summary["reason"] or "stones" in result.summary["reason"]
 
 
 def test_box_jump_no_fall():

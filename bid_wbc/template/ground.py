@@ -110,25 +110,43 @@ def flight_time_for_apex(params: TemplateParams, z_td: float, zdot_td: float,
 
 def apex_for_flight_time(params: TemplateParams, z_td: float, zdot_td: float,
                          ground: StanceGround, flight_time: float) -> float:
-    """The apex height above ``ground.apex`` [m] whose flight lasts ``flight_time`` [s]
-    (bisection: T_f grows with the apex), clamped to Delta z_TD,des + Delta_apex,TD,min ...
-    Delta z_TD,des + :data:`APEX_RANGE`."""
+    """The apex height above ``ground.apex`` [m] whose flight lasts ``flight_time`` [s],
+    clamped to Delta z_TD,des + Delta_apex,TD,min ... Delta z_TD,des + :data:`APEX_RANGE`.
+
+    T_f grows with the apex; the root is bracketed and found by regula falsi (Illinois) to
+    1e-7 s, a bisection step wherever the apex is unreachable from this touch-down."""
     lo = params.touchdown_height + params.apex_td_min
     hi = params.touchdown_height + APEX_RANGE
 
-    def duration(apex: float) -> float:
+    def miss(apex: float) -> float:
         try:
-            return flight_time_for_apex(params, z_td, zdot_td, ground._replace(apex_height=apex))
+            return flight_time_for_apex(params, z_td, zdot_td,
+                                        ground._replace(apex_height=apex)) - flight_time
         except NoPlanError:
             return -np.inf  # unreachable from this touch-down: counts as too low
-    if duration(lo) >= flight_time:
+    f_lo, f_hi = miss(lo), miss(hi)
+    if f_lo >= 0.0:
         return lo
-    if duration(hi) <= flight_time:
+    if f_hi <= 0.0:
         return hi
-    for _ in range(30):
-        mid = 0.5 * (lo + hi)
-        if duration(mid) < flight_time:
-            lo = mid
+    side = 0
+    mid = 0.5 * (lo + hi)
+    for _ in range(40):
+        if np.isfinite(f_lo):
+            mid = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
         else:
-            hi = mid
-    return 0.5 * (lo + hi)
+            mid = 0.5 * (lo + hi)
+        f_mid = miss(mid)
+        if abs(f_mid) < 1e-7 or hi - lo < 1e-9:
+            break
+        if f_mid < 0.0:
+            lo, f_lo = mid, f_mid
+            if side == -1:
+                f_hi *= 0.5
+            side = -1
+        else:
+            hi, f_hi = mid, f_mid
+            if side == 1 and np.isfinite(f_lo):
+                f_lo *= 0.5
+            side = 1
+    return mid
