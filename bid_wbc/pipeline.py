@@ -145,7 +145,7 @@ class MultibodyPipeline:
     sensed_contact = True
 
     def __init__(self, controller: ControllerConfig, robot, com_pos, com_vel, dt: float,
-                 strict_qp: bool = False):
+                 strict_qp: bool = False, terrain=None):
         from .sim.mujoco_plant import MujocoPlant
         from .wbc.multibody import MultibodyController
 
@@ -156,7 +156,7 @@ class MultibodyPipeline:
                                        params.gravity)
         q0 = robot.configuration_from_com(com_pos)
         v0 = robot.velocity_from_com(com_vel)
-        self.plant = MujocoPlant(robot, dt, q0, v0)
+        self.plant = MujocoPlant(robot, dt, q0, v0, terrain)
         self.wbc.observe(q0, v0)
         self.initial_feet = self.wbc.foot_positions()  # the template's first swing starts here
         self._limits = robot.torque_limits

@@ -109,14 +109,15 @@ def make_pipeline(controller: ControllerConfig, scenario: Scenario, options: Run
         if options.max_leg_length is not None:
             raise ConfigError("max_leg_length", options.max_leg_length,
                               "a point-mass option; a multibody robot's legs have their length")
-        if (scenario.terrain is not None and not scenario.terrain.is_flat) \
-                or options.faults.floor_step >= 1 and options.faults.floor_height != 0.0:
-            raise ConfigError("terrain", scenario.terrain.kind if scenario.terrain else "flat",
-                              "terrain and floor faults run on the point mass only (the MuJoCo "
-                              "plant has the flat floor)")
+        if options.faults.floor_step >= 1 and options.faults.floor_height != 0.0:
+            raise ConfigError("faults.floor_height", options.faults.floor_height,
+                              "the floor fault runs on the point mass only")
+        terrain = scenario.terrain if scenario.terrain is not None \
+            and not scenario.terrain.is_flat else None
         pipeline = MultibodyPipeline(controller, robot, com_pos, scenario.com_vel, scenario.dt,
-                                     options.strict_qp)
-        planner = BidPlanner(params, scenario.dt, joystick, foot_start=pipeline.initial_feet)
+                                     options.strict_qp, terrain)
+        planner = BidPlanner(params, scenario.dt, joystick, foot_start=pipeline.initial_feet,
+                             terrain=terrain)
         return planner, pipeline
     if robot is not None and robot.contact_model != "massless_leg_point_foot":
         raise ConfigError("robot", options.robot,

@@ -202,6 +202,21 @@ def test_bad_terrain_tables_name_the_field(table, field):
     assert "bad.toml" in str(info.value)
 
 
+def test_mujoco_model_has_the_terrain():
+    from bid_wbc.robot import load_robot
+    from bid_wbc.sim.mujoco_model import build_mujoco_model
+
+    robot = load_robot("biped3d")
+    flat, _ = build_mujoco_model(robot, 0.001)
+    for name, solids in (("stairs_up_down", 19), ("stepping_stones", 30), ("box_jump", 1)):
+        scenario = load_scenario(name)
+        model, _ = build_mujoco_model(robot, 0.001, scenario.terrain)
+        assert model.ngeom == flat.ngeom + solids
+    box = model.geom("terrain_0")
+    assert box.pos[2] + box.size[2] == pytest.approx(0.3)  # the box's top
+    assert np.allclose(box.size[:2], (1.0, 0.5))
+
+
 def test_terrain_geometry():
     terrain = terrain_from_table({"kind": "steps", "steps": [[1.0, 2.0, 0.1]], "margin": 0.05})
     assert terrain.height(0.5, 0.0) == 0.0 and terrain.height(1.5, 3.0) == 0.1

@@ -71,8 +71,12 @@ def _urdf_text(robot: RobotModel) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
-def build_mujoco_model(robot: RobotModel, dt: float) -> tuple[mujoco.MjModel, int]:
+def build_mujoco_model(robot: RobotModel, dt: float,
+                       terrain=None) -> tuple[mujoco.MjModel, int]:
     """The MuJoCo model of ``robot`` and the number of MuJoCo steps per control period ``dt``.
+
+    ``terrain``: a :class:`bid_wbc.terrain.Terrain` added to the world as geometry touched by
+    the feet like the floor (:func:`add_terrain`); None or flat: the floor plane at z = 0.
 
     Raises:
         ConfigError: ``mujoco.timestep`` when ``dt`` is not a whole multiple of it; ``root_joint``
@@ -118,11 +122,14 @@ def build_mujoco_model(robot: RobotModel, dt: float) -> tuple[mujoco.MjModel, in
             geom.solimp = list(settings.solimp) + [0.5, 2.0][len(settings.solimp) - 3:]
         else:
             geom.contype, geom.conaffinity = 0, 0
+    ground = dict(contype=0, conaffinity=1, condim=3, friction=friction,
+                  solref=list(settings.solref),
+                  solimp=list(settings.solimp) + [0.5, 2.0][len(settings.solimp) - 3:])
+    floor_z = 0.0 if terrain is None or terrain.is_flat else terrain.floor
     spec.worldbody.add_geom(name=FLOOR, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 0.05],
-                            contype=0, conaffinity=1, condim=3, friction=friction,
-                            solref=list(settings.solref),
-                            solimp=list(settings.solimp) + [0.5, 2.0][len(settings.solimp) - 3:],
-                            rgba=[0.85, 0.85, 0.85, 1.0])
+                            pos=[0.0, 0.0, floor_z], rgba=[0.85, 0.85, 0.85, 1.0], **ground)
+    if terrain is not None and not terrain.is_flat:
+        add_terrain(spec, terrain, ground)
     for joint, limit in zip(robot.actuated_joints, robot.torque_limits):
         limited = bool(np.isfinite(limit))
         spec.add_actuator(name=joint, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT,
@@ -137,6 +144,34 @@ def build_mujoco_model(robot: RobotModel, dt: float) -> tuple[mujoco.MjModel, in
         raise ConfigError("urdf", str(robot.urdf_path), f"MuJoCo cannot compile it ({reason})",
                           source) from None
     return model, substeps
+
+
+TERRAIN_STEP_WIDTH = 4.0
+"""Width across the path of a step of a steps terrain in MuJoCo [m]."""
+
+
+def add_terrain(spec: mujoco.MjSpec, terrain, contact: dict) -> int:
+    """Add ``terrain``'s solids to ``spec``'s world (``terrain_<i>``, each from the floor (or a
+    stone's void) up to its top) with the floor's ``contact`` settings; returns their number.
+    Steps become boxes across the path, stones cylinders or boxes, boxes boxes."""
+    solids = []  # (type, size, centre)
+    box, cylinder = mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_CYLINDER
+    for x0, x1, h in terrain.steps:
+        bottom = min(terrain.floor, h) - 0.05
+        solids.append((box, [(x1 - x0) / 2, TERRAIN_STEP_WIDTH / 2, (h - bottom) / 2],
+                       [(x0 + x1) / 2, 0.0, (h + bottom) / 2]))
+    for patch in terrain.patches:
+        bottom = min(terrain.floor, patch.height) - 0.05
+        centre = [patch.centre[0], patch.centre[1], (patch.height + bottom) / 2]
+        half_depth = (patch.height - bottom) / 2
+        if patch.radius is not None:
+            solids.append((cylinder, [patch.radius, half_depth, 0.0], centre))
+        else:
+            solids.append((box, [patch.half[0], patch.half[1], half_depth], centre))
+    for i, (kind, size, centre) in enumerate(solids):
+        spec.worldbody.add_geom(name=f"terrain_{i}", type=kind, size=size, pos=centre,
+                                rgba=[0.55, 0.6, 0.68, 1.0], **contact)
+    return len(solids)
 
 
 class StateMap:

@@ -49,10 +49,11 @@ class MujocoPlant:
         state_map: the :class:`~bid_wbc.sim.mujoco_model.StateMap` (q, v) <-> (qpos, qvel).
     """
 
-    def __init__(self, robot: RobotModel, dt: float, q0: np.ndarray, v0: np.ndarray | None = None):
+    def __init__(self, robot: RobotModel, dt: float, q0: np.ndarray, v0: np.ndarray | None = None,
+                 terrain=None):
         self.robot = robot
         self.dt = float(dt)
-        self.model, self.substeps = build_mujoco_model(robot, dt)
+        self.model, self.substeps = build_mujoco_model(robot, dt, terrain)
         self.data = mujoco.MjData(self.model)
         self.diverged: str | None = None  # why MuJoCo's integration failed, once it has
         self.state_map = StateMap(robot, self.model)
