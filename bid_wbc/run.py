@@ -58,7 +58,7 @@ class RunOptions:
         check_max_ticks(self.max_ticks)
         if not isinstance(self.faults, Faults):
             raise ConfigError("faults", self.faults, "a bid_wbc.sim.faults.Faults")
-        if replace(self.faults, floor_height=0.0, floor_step=0).active:  # only the floor change runs yet
+        if replace(self.faults, floor_height=0.0, floor_step=0).active:  # all but the floor
             raise ConfigError("faults", self.faults, "no fault model is implemented yet")
         if self.tracker not in TRACKERS:
             raise ConfigError("tracker", self.tracker, f"one of {', '.join(TRACKERS)}")
