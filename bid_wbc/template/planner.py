@@ -224,9 +224,10 @@ class BidPlanner:
                 machine.start_stance()
                 if terrain is None:
                     self.stance = self._plan(machine.next_leg, t, com_pos, com_vel, t)
-                else:  # the stance stands where its foot touched down
+                else:  # the stance stands where its foot (two feet: their middle) touched
+                    foot = np.mean(feet, axis=0) if two_feet else feet[machine.next_leg]
                     self.stance = self._plan(machine.next_leg, t, com_pos, com_vel, t,
-                                             foot=np.asarray(feet[machine.next_leg], float))
+                                             foot=np.asarray(foot, float))
                     self._first_ground = None
 
         if machine.phase is Phase.STANCE:
