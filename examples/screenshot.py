@@ -23,8 +23,9 @@ REPO = Path(__file__).resolve().parents[1]
 FPS = 30
 
 
-def run_log(scenario: str, tracker: str) -> tuple[dict, float]:
-    """Log of a closed-loop run (with the planned CoM path) and the robot mass [kg]."""
+def run_log(scenario: str, tracker: str) -> tuple[dict, float, object]:
+    """Log of a closed-loop run (with the planned CoM path), the robot mass [kg] and the
+    scenario's terrain (drawn in the shot)."""
     from bid_wbc.config import load_controller
     from bid_wbc.run import RunOptions, simulate
 
@@ -33,7 +34,9 @@ def run_log(scenario: str, tracker: str) -> tuple[dict, float]:
     if result.summary.get("status") != "ok":
         print(f"warning: run ended with {result.summary.get('status')}: {result.summary.get('reason')}",
               file=sys.stderr)
-    return result.log, controller.template.mass
+    from bid_wbc.scenario import load_scenario
+
+    return result.log, controller.template.mass, load_scenario(scenario).terrain
 
 
 def pick_time(log: dict, mass: float, gravity: float = 9.81, after: float = 4.0) -> float:
@@ -61,13 +64,14 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
 
     if args.log is not None:
-        log, mass = load_log(args.log), args.mass
+        log, mass, terrain = load_log(args.log), args.mass, None
     else:
-        log, mass = run_log(args.scenario, args.tracker)
+        log, mass, terrain = run_log(args.scenario, args.tracker)
     width, height = (int(v) for v in args.size.lower().split("x"))
     shot_time = args.time if args.time is not None else pick_time(log, mass)
     with tempfile.TemporaryDirectory() as tmp:
-        html = write_html(log, args.html or Path(tmp) / "running.html", mass, fps=FPS)
+        html = write_html(log, args.html or Path(tmp) / "running.html", mass, fps=FPS,
+                          terrain=terrain)
         png = screenshot(html, args.out, time=shot_time, size=(width, height))
     print(f"wrote {png} (t = {shot_time:.2f} s)" + (f" and {html}" if args.html else ""))
     return 0

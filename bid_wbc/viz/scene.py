@@ -262,7 +262,9 @@ class Scene:
         thickness = 0.02
         ground = self.node("ground")
         ground.set_object(mg.Box([x1 - x0, y1 - y0, thickness]), mg.MeshBasicMaterial(color=s.ground))
-        ground.set_transform(translation([(x0 + x1) / 2, (y0 + y1) / 2, -thickness / 2]))
+        # a terrain's floor (the void between stepping stones) is the ground's top
+        top = 0.0 if self.terrain is None or self.terrain.is_flat else float(self.terrain.floor)
+        ground.set_transform(translation([(x0 + x1) / 2, (y0 + y1) / 2, top - thickness / 2]))
         xs = np.arange(x0, x1 + step / 2, step)
         ys = np.arange(y0, y1 + step / 2, step)
         # Short pieces (two cells): some WebGL implementations (SwiftShader) drop a whole line
