@@ -235,3 +235,59 @@ def test_terrain_geometry():
     assert stones.foothold(0.3, 0.0) == pytest.approx((0.05, 0.0, 0.05))
     assert stones.foothold(0.8, 0.5) == pytest.approx((0.95, 0.15, -0.05))
     assert stones.offset(0.1).height(0.0, 0.0) == pytest.approx(0.15)
+
+
+def _stance_inputs():
+    from bid_wbc.config import load_controller
+    from bid_wbc.template import CmpNodes
+
+    params = load_controller("paper").template
+    nodes = CmpNodes(params.stance_time, params.cmp_nodes)
+    pos, vel = np.array([0.1, 0.05, 1.0]), np.array([1.2, -0.1, -1.4])
+
+    def target(t_td, leg):
+        return np.array([0.1 + 1.5 * t_td, 0.06])
+    return params, nodes, pos, vel, target
+
+
+def test_stance_on_level_ground_equals_the_flat_plan():
+    from bid_wbc.template import plan_stance
+    from bid_wbc.template.stance import StanceGround
+
+    params, nodes, pos, vel, target = _stance_inputs()
+    flat = plan_stance(params, nodes, 0, 0.0, pos, vel, target)
+    level = plan_stance(params, nodes, 0, 0.0, pos, vel, target, StanceGround(0.0, 0.0))
+    assert flat.ground is None and level.ground == (0.0, 0.0, None)
+    for a, b in zip(flat[:-1], level[:-1]):
+        assert np.array_equal(a, b)
+
+
+def test_foothold_puts_the_mean_cmp_on_it():
+    """(18) solved for chi_TD,2,des so that the mean CMP (22) lands on the foothold."""
+    from bid_wbc.template import cmp_trajectory, plan_stance
+    from bid_wbc.template.stance import StanceGround
+
+    params, nodes, pos, vel, target = _stance_inputs()
+    free = plan_stance(params, nodes, 0, 0.0, pos, vel, target, StanceGround(0.1, 0.2))
+    goal = (float(free.foot[0]) + 0.07, float(free.foot[1]) - 0.04)
+    moved = plan_stance(params, nodes, 0, 0.0, pos, vel, target, StanceGround(0.1, 0.2),
+                        lambda cmp: goal)
+    assert np.allclose(moved.foot, (*goal, 0.1), atol=1e-9)
+    # the mean of the CMP trajectory (21) over the stance, on the stance's ground plane
+    times = np.linspace(0.0, params.stance_time, 20001)
+    cmp = cmp_trajectory(moved.coeffs, times, params.stance_time, 0.1)
+    assert np.allclose(np.trapezoid(cmp, times, axis=0) / params.stance_time, goal, atol=1e-6)
+    # the apex of the plan is Delta z_apex,des above the higher ground
+    z_to, zdot_to = moved.takeoff_pos[2], moved.takeoff_vel[2]
+    assert z_to + zdot_to**2 / (2 * params.gravity) == pytest.approx(0.2 + APEX, abs=1e-9)
+
+
+def test_planner_on_terrain_needs_sensed_contact():
+    from bid_wbc.config import load_controller
+    from bid_wbc.template import BidPlanner, Joystick
+
+    params = load_controller("paper").template
+    planner = BidPlanner(params, 0.001, Joystick(), terrain=terrain_from_table({"kind": "flat"}))
+    with pytest.raises(ConfigError) as info:
+        planner.step(0.0, np.array([0.0, 0.0, 1.1]), np.zeros(3))
+    assert info.value.field == "terrain"
