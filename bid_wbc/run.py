@@ -276,6 +276,8 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
     log = buf.finish()
     if isinstance(pipeline, MultibodyPipeline):
         log["robot"] = np.array(str(options.robot))
+    if scenario.terrain is not None and not scenario.terrain.is_flat:  # for the viewers
+        log["terrain"] = np.array(json.dumps(scenario.terrain.to_table()))
     ticks = buf.size
     speed = np.linalg.norm(log["com_vel"][:, :2], axis=1)
     summary = {

@@ -164,12 +164,45 @@ class Terrain:
                     break
         return x, y, self.height(x, y)
 
+    def to_table(self) -> dict:
+        """The ``[terrain]`` table of this terrain (stones listed one by one):
+        ``terrain_from_table(t.to_table()) == t``."""
+        table: dict = {"kind": self.kind, "margin": self.margin}
+        if self.kind == "steps":
+            table.update(floor=self.floor, steps=[list(step) for step in self.steps])
+        elif self.kind in ("stones", "boxes"):
+            items = []
+            for p in self.patches:
+                item = {"centre": list(p.centre), "height": p.height}
+                if p.radius is not None:
+                    item["radius"] = p.radius
+                else:
+                    item["size"] = [2.0 * p.half[0], 2.0 * p.half[1]]
+                items.append(item)
+            if self.kind == "stones":
+                table.update(gap_depth=self.floor, stone=items)
+            else:
+                table.update(floor=self.floor, box=items)
+        return table
+
     def offset(self, dz: float) -> "Terrain":
         """This terrain raised by ``dz`` [m] everywhere (the plant's floor under a floor fault)."""
         return Terrain(self.kind, self.floor + dz,
                        tuple((x0, x1, h + dz) for x0, x1, h in self.steps),
                        tuple(Patch(p.centre, p.height + dz, p.radius, p.half)
                              for p in self.patches), self.margin)
+
+
+def terrain_from_json(text: str, source: str = "log['terrain']") -> Terrain:
+    """The terrain of a :meth:`Terrain.to_table` written as JSON (a run's log keeps it)."""
+    import json
+
+    try:
+        table = json.loads(str(text))
+    except ValueError as exc:
+        raise ConfigError("terrain", str(text)[:80], f"JSON of a [terrain] table ({exc})",
+                          source) from None
+    return terrain_from_table(table, source)
 
 
 def flat(z_floor: float = 0.0) -> Terrain:

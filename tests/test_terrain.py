@@ -291,3 +291,25 @@ def test_planner_on_terrain_needs_sensed_contact():
     with pytest.raises(ConfigError) as info:
         planner.step(0.0, np.array([0.0, 0.0, 1.1]), np.zeros(3))
     assert info.value.field == "terrain"
+
+
+def test_a_terrain_log_carries_its_terrain(tmp_path):
+    from bid_wbc.log import load_log, save_log
+    from bid_wbc.viz.logio import check_log, log_terrain
+    from bid_wbc.viz.recording import record
+
+    scenario = load_scenario("stepping_stones").with_overrides(duration=0.3)
+    assert terrain_from_table(scenario.terrain.to_table()) == scenario.terrain
+    log = simulate("paper", scenario, OPTIONS).log
+    save_log(log, tmp_path / "log.npz")
+    loaded = load_log(tmp_path / "log.npz")
+    assert log_terrain(loaded) == scenario.terrain
+    vis, scene, _ = record(loaded, 50.0, fps=10.0)
+    assert scene.terrain == scenario.terrain
+    paths = {c.get("path") for c in vis.window.scene_commands()}
+    assert "/meshcat/bid/terrain/0029" in paths  # 30 stones drawn
+    loaded["terrain"] = np.array("{not json")
+    with pytest.raises(Exception) as info:
+        check_log(loaded)
+    assert "terrain" in str(info.value)
+    assert "terrain" not in simulate("paper", scenario.with_overrides(terrain=None), OPTIONS).log

@@ -34,6 +34,9 @@ A multibody run (a URDF robot simulated in MuJoCo) adds:
 loads (or the caller overrides it, ``bid-wbc view --robot``), and ``q`` must have that robot's
 nq columns, all finite.
 
+A run on terrain adds ``terrain`` (0-d str): the JSON of its ``[terrain]`` table
+(:meth:`bid_wbc.terrain.Terrain.to_table`); the viewers draw it (:func:`log_terrain`).
+
 Other per-tick keys (``com_vel``, ``phase``, ``f_leg_des``, ``f_ext``, ``cmd_vel``, ...) pass
 through untouched.
 """
@@ -74,6 +77,23 @@ def validate_log(log: dict, robot=None, robot_field: str | None = None) -> int:
     return check_log(log, robot, robot_field)[0]
 
 
+def log_terrain(log: dict):
+    """The :class:`bid_wbc.terrain.Terrain` of a log's ``terrain`` entry (a 0-d JSON string of
+    its ``[terrain]`` table, written for runs on terrain), or None."""
+    if "terrain" not in log:
+        return None
+    from ..terrain import terrain_from_json
+
+    value = np.asarray(log["terrain"])
+    if value.shape != () or value.dtype.kind not in "US":
+        raise LogFormatError("log['terrain']", f"{value.dtype} array of shape {value.shape}",
+                             "a 0-d string (JSON of the run's [terrain] table)")
+    try:
+        return terrain_from_json(str(value))
+    except ConfigError as exc:
+        raise LogFormatError("log['terrain']", str(value)[:80], str(exc)) from None
+
+
 def check_log(log: dict, robot=None, robot_field: str | None = None):
     """Check the log; return ``(N, robot)`` with the loaded RobotModel of a multibody log (one
     with ``q``), None for a point-mass log (where ``robot`` is ignored).
@@ -94,6 +114,7 @@ def check_log(log: dict, robot=None, robot_field: str | None = None):
         raise LogFormatError("log['t'].shape", np.shape(log["t"]), "shape (N,) with N >= 1")
     generic_validate(log)
     _check_extent(log)
+    log_terrain(log)  # a terrain entry must build its terrain
     for key, trailing in {**REQUIRED_KEYS, **OPTIONAL_KEYS}.items():
         if key not in log:
             continue

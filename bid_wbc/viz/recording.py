@@ -21,7 +21,7 @@ import numpy as np
 import umsgpack
 from meshcat.animation import Animation
 
-from .logio import check_log, decimate, frame_indices, log_row
+from .logio import check_log, decimate, frame_indices, log_row, log_terrain
 from .scene import Scene, log_bounds
 from .style import DEFAULT_CAMERA, DEFAULT_LOOK_HEIGHT, Style
 from .window import RecordingWindow
@@ -118,12 +118,14 @@ def record(log: dict, mass: float, fps: float = 30.0, *, gravity: float = 9.81,
 
     A multibody log (with ``q``) draws its URDF robot (the log's ``robot`` entry, or ``robot``:
     a name, path or RobotModel); its visual geometry (primitives and meshes) is embedded.
-    ``terrain``: the run's :class:`bid_wbc.terrain.Terrain`, drawn on the ground.
+    ``terrain``: the run's :class:`bid_wbc.terrain.Terrain`, drawn on the ground (default: the
+    log's ``terrain`` entry, if any).
 
     Returns (vis, scene, animation); ``vis.window`` is the :class:`RecordingWindow` and
     ``vis.static_html()`` the page.  Frame i shows tick ``frame_indices(log['t'], fps)[i]``.
     """
     _, model = check_log(log, robot)
+    terrain = log_terrain(log) if terrain is None else terrain
     vis = meshcat.Visualizer(window=RecordingWindow(keep_commands=False))
     scene = Scene(vis, mass, gravity=gravity, style=style, follow=follow, camera=camera,
                   look_height=look_height, robot=model, terrain=terrain)

@@ -6,7 +6,7 @@ import time
 import numpy as np
 
 from ..errors import ConfigError
-from .logio import check_log, decimate, frame_indices, log_row
+from .logio import check_log, decimate, frame_indices, log_row, log_terrain
 from .scene import Scene, log_bounds
 
 
@@ -28,6 +28,7 @@ def replay(log: dict, vis, mass: float, realtime: bool = True, *, fps: float = 3
     _, model = check_log(log, robot)
     if not (speed > 0):
         raise ConfigError("speed", speed, "a positive playback speed factor")
+    scene_kwargs.setdefault("terrain", log_terrain(log))
     scene = Scene(vis, mass, robot=model, **scene_kwargs)
     t = np.asarray(log["t"], dtype=float)
     scene.setup(bounds=log_bounds(log, scene.style.ground_margin),
