@@ -220,6 +220,8 @@ class BidPlanner:
                 sensed = (foot_contact[LEFT] or foot_contact[RIGHT]) if two_feet \
                     else foot_contact[machine.next_leg]
                 touched = bool(sensed) and machine.t_flight >= p.min_flight_time - 1e-9 * self.dt
+                if terrain is not None and zdot >= 0.0:
+                    touched = False  # on terrain: a foot that brushes a rim on the way up
             if touched:
                 machine.start_stance()
                 if terrain is None:
