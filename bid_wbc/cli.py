@@ -248,13 +248,17 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--multibody", action="store_true",
                      help="the point-mass template against biped3d in MuJoCo on the same "
                           "scenarios: multibody.md, multibody.json and figures")
+    rep.add_argument("--terrain", action="store_true",
+                     help="the terrain scenarios (stairs, stepping stones, box jump) and the "
+                          "floor fault: terrain.json and figures (with --docs: DOCS/img/terrain/)")
     return parser
 
 
 FAULT_OPTIONS = {  # Faults field -> its `bid-wbc run` option
     "com_pos_noise": "--com-pos-noise", "com_vel_noise": "--com-vel-noise",
     "com_pos_bias": "--com-pos-bias", "com_vel_bias": "--com-vel-bias",
-    "delay_ticks": "--delay-ticks", "mass_error": "--mass-error", "seed": "--seed",
+    "delay_ticks": "--delay-ticks", "mass_error": "--mass-error",
+    "floor_height": "--floor-height", "floor_step": "--floor-step", "seed": "--seed",
 }
 
 
@@ -279,6 +283,11 @@ def _add_fault_options(run: argparse.ArgumentParser) -> None:
     group.add_argument("--mass-error", type=_number("--mass-error", limit=MAX_MASS_ERROR),
                        metavar="PCT", help="plant mass = template mass x (1 + PCT / 100), "
                                            f"|PCT| <= {MAX_MASS_ERROR:g}")
+    group.add_argument("--floor-height", type=_number("--floor-height", limit=10.0), metavar="M",
+                       help="unexpected floor change: from the --floor-step-th touch-down on, "
+                            "the plant's floor is M above the template's [m] (point mass)")
+    group.add_argument("--floor-step", type=_count("--floor-step", minimum=0), metavar="N",
+                       help="the touch-down of the floor change (1: the first; 0: never)")
     group.add_argument("--seed", type=_count("--seed", minimum=0), metavar="N",
                        help="seed of the noise [the scenario's, else 0]")
 
@@ -367,8 +376,8 @@ class _LazyLiveView:
     ``seconds`` is the wall-clock time spent in the viewer (waiting for a browser, real-time
     pacing, drawing), which the printed compute rate leaves out."""
 
-    def __init__(self, mass: float, dt: float, robot: str):
-        self.mass, self.dt, self.robot = mass, dt, robot
+    def __init__(self, mass: float, dt: float, robot: str, terrain=None):
+        self.mass, self.dt, self.robot, self.terrain = mass, dt, robot, terrain
         self._view = None
         self.seconds = 0.0
 
@@ -389,7 +398,8 @@ class _LazyLiveView:
             print(f"Meshcat viewer: {url}", flush=True)
             print("waiting for a browser to open the viewer...", flush=True)
             self._view = LiveView(vis, mass=mass or self.mass, dt=self.dt, wait=True,
-                                  robot=self.robot if "q" in row else None)
+                                  robot=self.robot if "q" in row else None,
+                                  terrain=self.terrain)
         self._view.on_tick(row)
 
 
@@ -430,7 +440,7 @@ def _fell_note(summary: dict) -> str | None:
     return None
 
 
-def _run_page(log: dict, mass: float, note: str | None) -> str:
+def _run_page(log: dict, mass: float, note: str | None, terrain=None) -> str:
     """The HTML page of a run; a run that cannot be drawn (it diverged beyond the viewer's
     extent) gets a page that says why, so that the run's own outcome stands."""
     from .log import LogFormatError
@@ -438,7 +448,7 @@ def _run_page(log: dict, mass: float, note: str | None) -> str:
     from .viz.recording import render_html
 
     try:
-        return html_page(log, mass, note=note)
+        return html_page(log, mass, note=note, terrain=terrain)
     except LogFormatError as exc:
         return render_html([], note=f"{note or 'ok'}; not drawn: {exc}")
 
@@ -460,7 +470,8 @@ def cmd_run(args) -> int:
     check_run(controller, scenario, options)
     outputs = Outputs(args.out, args.html)
     try:
-        view = _LazyLiveView(controller.template.mass, scenario.dt, args.robot) \
+        view = _LazyLiveView(controller.template.mass, scenario.dt, args.robot,
+                             scenario.terrain) \
             if args.view else None
         started = time.perf_counter()
         result = simulate(controller, scenario, options,
@@ -478,7 +489,7 @@ def cmd_run(args) -> int:
             outputs.stage(out / "summary.json", lambda handle: handle.write(text.encode()))
         if args.html:
             mass = (_robot_mass(args.robot) if multibody else None) or controller.template.mass
-            page = _run_page(result.log, mass, _fell_note(summary))
+            page = _run_page(result.log, mass, _fell_note(summary), scenario.terrain)
             outputs.stage(args.html, lambda handle: handle.write(page.encode("utf-8")))
         outputs.commit()
     except BaseException:
@@ -590,6 +601,11 @@ def cmd_reproduce(args) -> int:
     check_out_dir(args.out, "--out")
     if args.docs is not None:
         check_out_dir(args.docs, "--docs")
+    if args.terrain:
+        from .reproduce.terrain import terrain_figures
+
+        terrain_figures(args.out, docs_dir=args.docs, quick=args.quick)
+        return EXIT_OK
     if args.multibody:
         from .reproduce.multibody import compare_multibody
 

@@ -31,6 +31,8 @@ from .template import Joystick, TemplateOutput
 from .tracking import DirectTracker, ProjectionTracker, WbcTracker, active_bits
 
 MAX_TILT = math.radians(60.0)  # a torso tilted further than this has fallen
+TERRAIN_LEG_LIMIT = 2.0
+"""On terrain the point mass falls when a stance leg is longer than this many Delta z_TD,des."""
 
 
 class TickResult(NamedTuple):
@@ -72,10 +74,14 @@ class PointMassPipeline:
     sensed_contact = False
 
     def __init__(self, controller: ControllerConfig, tracker: str, robot, com_pos, com_vel,
-                 feet: np.ndarray, dt: float, strict_qp: bool = False, mass_scale: float = 1.0):
+                 feet: np.ndarray, dt: float, strict_qp: bool = False, mass_scale: float = 1.0,
+                 ground=None):
         params = controller.template
         self.plant = PointMassBiped(params.mass * mass_scale, params.gravity, com_pos, com_vel,
-                                    feet, dt)
+                                    feet, dt, ground)
+        # on terrain (a PlantGround) the feet land on the ground: the contact is sensed
+        self.sensed_contact = ground is not None
+        self._leg_limit = TERRAIN_LEG_LIMIT * params.touchdown_height
         if tracker == "direct":
             self.tracker = DirectTracker()
         elif tracker == "projection":
@@ -108,14 +114,17 @@ class PointMassPipeline:
         return feet
 
     def feet(self) -> np.ndarray | None:
-        """Measured feet for the template's swing splines: None (the massless feet are where
-        the template put them)."""
-        return None
+        """Measured feet for the template's swing splines: None on the flat floor (the massless
+        feet are where the template put them), the plant's feet on terrain (2, 3) [m]."""
+        return self.plant.feet.copy() if self.sensed_contact else None
 
     def track(self, t: float, meas: Measurement, out: TemplateOutput, com_pos, com_vel,
               joystick: Joystick, yaw_rate: float) -> tuple[TickResult, np.ndarray]:
         """The leg force for the tick at ``t`` [s], and where the feet are during it (2, 3)."""
         feet = out.foot_refs  # massless feet follow their references; the stance foot is held
+        if self.sensed_contact:  # on terrain: where the feet land (place_feet is idempotent)
+            self.plant.place_feet(feet, out.stance_leg)
+            feet = self.plant.feet.copy()
         stance_foot = feet[out.stance_leg] if out.stance_leg >= 0 else None
         tracked = self.tracker.track(com_pos, com_vel, stance_foot, out.f_leg_des)
         command = PointMassCommand(tracked.f_leg, feet, out.stance_leg)
@@ -127,6 +136,20 @@ class PointMassPipeline:
         return tick.f_contact
 
     def fall_reason(self, meas: Measurement) -> str | None:
+        """On terrain: a stance foot down in the void between stepping stones, or a stance leg
+        longer than :data:`TERRAIN_LEG_LIMIT` Delta z_TD,des (a foot the CoM has run away from)
+        has fallen.  On the flat floor the paper's point mass never falls here."""
+        plant = self.plant
+        ground = plant.ground
+        if ground is None or plant.stance_leg < 0:
+            return None
+        foot = plant.feet[plant.stance_leg]
+        if ground.terrain.kind == "stones" and foot[2] <= ground.current.floor + 1e-9:
+            return f"stance foot at ({foot[0]:.3f}, {foot[1]:.3f}) m missed the stones"
+        d = meas.q[:3] - foot
+        length = math.sqrt(d @ d)
+        if not length <= self._leg_limit:
+            return f"stance leg {length:.3g} m longer than {self._leg_limit:g} m on terrain"
         return None
 
     def write_log(self, arrays: dict, k: int, meas: Measurement, tick: TickResult,
@@ -140,7 +163,7 @@ class MultibodyPipeline:
     sensed_contact = True
 
     def __init__(self, controller: ControllerConfig, robot, com_pos, com_vel, dt: float,
-                 strict_qp: bool = False, mass_scale: float = 1.0):
+                 strict_qp: bool = False, mass_scale: float = 1.0, terrain=None):
         from .sim.mujoco_plant import MujocoPlant
         from .wbc.multibody import MultibodyController
 
@@ -151,7 +174,7 @@ class MultibodyPipeline:
                                        params.gravity)
         q0 = robot.configuration_from_com(com_pos)
         v0 = robot.velocity_from_com(com_vel)
-        self.plant = MujocoPlant(robot, dt, q0, v0, mass_scale=mass_scale)
+        self.plant = MujocoPlant(robot, dt, q0, v0, mass_scale=mass_scale, terrain=terrain)
         self._truth = None  # Pinocchio data for the true CoM state (runs with faults only)
         self.wbc.observe(q0, v0)
         self.initial_feet = self.wbc.foot_positions()  # the template's first swing starts here

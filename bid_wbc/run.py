@@ -20,7 +20,9 @@ from .log import FAULT_FIELDS, LogBuffer, save_log
 from .scenario import Scenario, load_scenario
 from .pipeline import MultibodyPipeline, PointMassPipeline
 from .sim import ForceSchedule
-from .sim.faults import DelayLine, Faults, MeasurementError, merge, reject_unimplemented
+from .sim.faults import DelayLine, Faults, MeasurementError, merge
+from .sim.ground import PlantGround
+from .terrain import flat as flat_terrain
 from .template import BidPlanner, Joystick
 from .validation import MAX_TICKS, check_max_ticks, check_run
 
@@ -41,7 +43,7 @@ class RunOptions:
     run accepted, round(duration / dt) ticks (:data:`bid_wbc.validation.MAX_TICKS`);
     ``faults``: the fault models between plant and controller (:class:`bid_wbc.sim.faults.Faults`,
     none by default); each of its fields that is not the default overrides the scenario's
-    ``faults`` (:func:`run_faults`).  The floor change (``floor_height``) is not implemented yet.
+    ``faults`` (:func:`run_faults`).
     """
 
     tracker: str = "qp"
@@ -57,7 +59,6 @@ class RunOptions:
         check_max_ticks(self.max_ticks)
         if not isinstance(self.faults, Faults):
             raise ConfigError("faults", self.faults, "a bid_wbc.sim.faults.Faults")
-        reject_unimplemented(self.faults)
         if self.tracker not in TRACKERS:
             raise ConfigError("tracker", self.tracker, f"one of {', '.join(TRACKERS)}")
         if self.gait is not None and self.gait not in GAITS:
@@ -120,9 +121,12 @@ def make_pipeline(controller: ControllerConfig, scenario: Scenario, options: Run
         if options.max_leg_length is not None:
             raise ConfigError("max_leg_length", options.max_leg_length,
                               "a point-mass option; a multibody robot's legs have their length")
+        terrain = scenario.terrain if scenario.terrain is not None \
+            and not scenario.terrain.is_flat else None
         pipeline = MultibodyPipeline(controller, robot, com_pos, scenario.com_vel, scenario.dt,
-                                     options.strict_qp, mass_scale)
-        planner = BidPlanner(params, scenario.dt, joystick, foot_start=pipeline.initial_feet)
+                                     options.strict_qp, mass_scale, terrain)
+        planner = BidPlanner(params, scenario.dt, joystick, foot_start=pipeline.initial_feet,
+                             terrain=terrain)
         return planner, pipeline
     if robot is not None and robot.contact_model != "massless_leg_point_foot":
         raise ConfigError("robot", options.robot,
@@ -132,15 +136,31 @@ def make_pipeline(controller: ControllerConfig, scenario: Scenario, options: Run
         raise ConfigError("template.gait", params.gait,
                           "the point mass has one leg force: only \"alternating\"",
                           str(controller.path) if controller.path else None)
-    if controller.kind == "raibert":
+    terrain, ground = run_terrain(controller, scenario, faults or Faults())
+    if controller.kind == "raibert":  # on the flat floor only (validation.check_faults)
         from .baseline import RaibertPlanner
 
         planner = RaibertPlanner(params, controller.raibert, scenario.dt, joystick)
     else:
-        planner = BidPlanner(params, scenario.dt, joystick)
+        planner = BidPlanner(params, scenario.dt, joystick, terrain=terrain)
     pipeline = PointMassPipeline(controller, options.tracker, robot, com_pos, scenario.com_vel,
-                                 planner.lift_pos, scenario.dt, options.strict_qp, mass_scale)
+                                 planner.lift_pos, scenario.dt, options.strict_qp, mass_scale,
+                                 ground)
     return planner, pipeline
+
+
+def run_terrain(controller: ControllerConfig, scenario: Scenario, faults: Faults):
+    """The template's terrain and the plant's ground of a point-mass run: (None, None) on the
+    flat floor without a floor fault (the paper's loop, unchanged); else the scenario's terrain
+    (the template's flat floor when it has none) and a :class:`PlantGround` with the floor
+    fault of the run's ``faults`` (``floor_height``, ``floor_step``)."""
+    terrain = scenario.terrain
+    floor_fault = faults.floor_step >= 1 and faults.floor_height != 0.0
+    if (terrain is None or terrain.is_flat) and not floor_fault:
+        return None, None
+    if terrain is None or terrain.is_flat:
+        terrain = flat_terrain(controller.template.z_floor)
+    return terrain, PlantGround(terrain, faults.floor_height, faults.floor_step)
 
 
 @np.errstate(over="ignore", invalid="ignore", divide="ignore")  # a diverging run "falls", quietly
@@ -296,6 +316,8 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
     log = buf.finish()
     if isinstance(pipeline, MultibodyPipeline):
         log["robot"] = np.array(str(options.robot))
+    if scenario.terrain is not None and not scenario.terrain.is_flat:  # for the viewers
+        log["terrain"] = np.array(json.dumps(scenario.terrain.to_table()))
     ticks = buf.size
     speed = np.linalg.norm(log["com_vel"][:, :2], axis=1)
     summary = {

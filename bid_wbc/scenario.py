@@ -27,6 +27,9 @@ initial state.  Loaded from TOML (``examples/scenarios/*.toml``)::
     delay_ticks = 2
     mass_error = 10.0                    # [%]
     seed = 1
+    [terrain]                            # optional; default: the template's flat floor
+    kind = "steps"                       # flat, steps, stones, boxes (bid_wbc.terrain)
+    steps = [[1.0, 1.7, 0.1]]            # [x_start m, x_end m, height m]
 
 Ranges: ``dt`` from :data:`MIN_DT` to 0.02 s and at most the duration; joystick speeds
 ``|vx|, |vy| <=`` :data:`MAX_SPEED` and yaw rates ``|yaw_rate| <=`` :data:`MAX_YAW_RATE`; a push
@@ -46,6 +49,7 @@ import numpy as np
 from .errors import ConfigError
 from .sim.faults import FIELDS as FAULT_FIELDS, Faults
 from .sim.perturbations import ForceWindow
+from .terrain import Terrain, terrain_from_table
 from .tomlio import check_keys, finite_float, number, read_toml, take_table
 
 INTERPOLATIONS = ("linear", "step")
@@ -132,8 +136,9 @@ class JoystickSchedule:
 
 @dataclass(frozen=True)
 class Scenario:
-    """What a run does: ``duration`` [s], ``dt`` [s], joystick, pushes, initial CoM state, and
-    the fault models between plant and controller (``faults``, none by default)."""
+    """What a run does: ``duration`` [s], ``dt`` [s], joystick, pushes, initial CoM state, the
+    fault models between plant and controller (``faults``, none by default) and the
+    ``terrain`` (None: the template's flat floor)."""
 
     duration: float = 12.0
     dt: float = 0.001
@@ -144,6 +149,7 @@ class Scenario:
     name: str = "scenario"
     description: str = ""
     faults: Faults = field(default_factory=Faults)
+    terrain: Terrain | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.faults, Faults):
@@ -192,7 +198,8 @@ def _vector3(value, field_name: str, source: str) -> tuple[float, float, float]:
 
 def scenario_from_dict(data: dict, source: str, name: str = "scenario") -> Scenario:
     """Validate a parsed scenario TOML document."""
-    check_keys(data, {"description", "duration", "dt", "joystick", "push", "initial", "faults"},
+    check_keys(data, {"description", "duration", "dt", "joystick", "push", "initial", "faults",
+                      "terrain"},
                "scenario", source)
     duration = number(data, "duration", "", source, minimum=0.0, strict_min=True)
     dt = number(data, "dt", "", source, default=0.001, minimum=0.0, strict_min=True)
@@ -228,6 +235,7 @@ def scenario_from_dict(data: dict, source: str, name: str = "scenario") -> Scena
     com_pos = _vector3(initial["com_pos"], "initial.com_pos", source) if "com_pos" in initial else None
     com_vel = _vector3(initial["com_vel"], "initial.com_vel", source) if "com_vel" in initial \
         else (0.0, 0.0, 0.0)
+    terrain = terrain_from_table(data["terrain"], source) if "terrain" in data else None
     description = data.get("description", "")
     if not isinstance(description, str):
         raise ConfigError("description", description, "must be a string", source)
@@ -235,7 +243,7 @@ def scenario_from_dict(data: dict, source: str, name: str = "scenario") -> Scena
     try:
         return Scenario(duration=duration, dt=dt, joystick=joystick, pushes=tuple(pushes),
                         com_pos=com_pos, com_vel=com_vel, name=name, description=description,
-                        faults=faults)
+                        faults=faults, terrain=terrain)
     except ConfigError as exc:
         if exc.source:
             raise

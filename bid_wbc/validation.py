@@ -48,15 +48,31 @@ def check_run(controller, scenario, options) -> None:
         raise ConfigError("initial.com_pos", list(scenario.com_pos),
                           f"the CoM must start at or above the floor z = {params.z_floor:g} m")
     check_robot_runs(options, controller)
-    check_faults(scenario, options)
+    check_faults(scenario, options, controller)
 
 
-def check_faults(scenario, options) -> None:
-    """The run's faults (the scenario's overridden by the options') must be ones the loop
-    applies: :func:`bid_wbc.sim.faults.reject_unimplemented`."""
-    from .sim.faults import merge, reject_unimplemented
+def check_faults(scenario, options, controller=None) -> None:
+    """The run's floor change (the scenario's faults overridden by the options') and terrain
+    need a plant and a template that model the ground: the floor change runs on the point mass
+    with the BID template; the Raibert baseline runs on the flat floor only."""
+    from .sim.faults import merge
 
-    reject_unimplemented(merge(scenario.faults, options.faults))
+    faults = merge(scenario.faults, options.faults)
+    floor_fault = faults.floor_step >= 1 and faults.floor_height != 0.0
+    terrain = scenario.terrain is not None and not scenario.terrain.is_flat
+    if floor_fault and str(options.robot) != "point_mass_biped":
+        from .robot import load_robot
+
+        if load_robot(options.robot).contact_model == "rigid_foot":
+            raise ConfigError("faults.floor_height", faults.floor_height,
+                              "the floor change runs on the point mass only (0 for robot "
+                              f"{str(options.robot)!r})")
+    if controller is not None and controller.kind != "bid" and (floor_fault or terrain):
+        field, value = ("terrain", scenario.terrain.kind) if terrain \
+            else ("faults.floor_height", faults.floor_height)
+        raise ConfigError(field, value, "the Raibert baseline runs on the flat floor only (no "
+                          "terrain, no floor change)", str(controller.path) if controller.path
+                          else None)
 
 
 def check_run_size(scenario, max_ticks: int) -> int:

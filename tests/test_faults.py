@@ -310,18 +310,29 @@ def test_a_faults_key_that_is_not_a_table(tmp_path):
     assert info.value.field == "faults"
 
 
-def test_the_floor_change_is_not_implemented_yet(tmp_path, capsys):
-    with pytest.raises(ConfigError) as info:
-        RunOptions(faults=Faults(floor_height=0.05, floor_step=2))
-    assert info.value.field == "faults.floor_height" and "not implemented" in str(info.value)
+def test_the_floor_change_needs_the_point_mass(tmp_path, capsys):
+    """The floor change is a fault of the point-mass plant: a scenario's, the options' and the
+    CLI's floor change run there (the feet land on the changed floor, tests/test_terrain.py);
+    with a multibody robot or the Raibert baseline it is one line naming the field."""
     path = scenario_file(tmp_path, "floor_height = 0.05\nfloor_step = 2")
+    result = simulate("paper", load_scenario(path).with_overrides(duration=1.5),
+                      RunOptions(tracker="projection"))
+    stance = result.log["stance_leg"] >= 0
+    first = np.flatnonzero(stance[1:] & ~stance[:-1]) + 1
+    feet = [result.log["foot_pos"][k, result.log["stance_leg"][k], 2] for k in first]
+    assert feet[0] == 0.0 and np.allclose(feet[1:], 0.05) and len(feet) >= 2
     with pytest.raises(ConfigError) as info:
-        simulate("paper", load_scenario(path), RunOptions(tracker="projection"))
-    assert info.value.field == "faults.floor_height"
+        simulate("biped3d", load_scenario(path), RunOptions(robot="biped3d"))
+    assert info.value.field == "faults.floor_height" and "point mass" in str(info.value)
+    with pytest.raises(ConfigError) as info:
+        simulate("raibert", load_scenario(path), RunOptions(tracker="projection"))
+    assert info.value.field == "faults.floor_height" and "Raibert" in str(info.value)
     out = tmp_path / "out"
-    assert main(["run", "--scenario", str(path), "--no-qp", "--out", str(out)]) == 2
+    argv = ["run", "--controller", "raibert", "--no-qp", "--floor-height", "0.05",
+            "--floor-step", "2", "--out", str(out)]
+    assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "faults.floor_height" in err[0] and "not implemented" in err[0]
+    assert len(err) == 1 and "faults.floor_height" in err[0]
     assert not out.exists()
 
 

@@ -21,7 +21,8 @@ How the loop (:func:`bid_wbc.run.simulate`) applies them: the plant and the log'
 ``com_pos_meas``, ``com_vel_meas`` in runs with a fault.  Each tick draws six standard normals
 (position x, y, z, then velocity x, y, z) when a noise level is > 0, and scales them by the
 levels (so runs with the same seed and different levels share one noise sequence).  The
-floor change is not implemented yet (:func:`reject_unimplemented`).
+floor change moves the point-mass plant's ground (:class:`bid_wbc.sim.ground.PlantGround`);
+the template keeps planning for its own floor.
 
 Runtime pieces: :class:`MeasurementError` (the per-tick CoM offsets) and :class:`DelayLine`
 (the command queue); :func:`merge` (a scenario's faults overridden by a run's).
@@ -93,14 +94,6 @@ class Faults:
 
 FIELDS = tuple(f.name for f in fields(Faults))
 """The field names of :class:`Faults` (the keys of a scenario's ``[faults]`` table)."""
-
-
-def reject_unimplemented(faults: Faults, source: str | None = None) -> None:
-    """Raise a :class:`ConfigError` for a fault the loop does not apply yet: a non-zero
-    ``floor_height`` (the floor change)."""
-    if faults.floor_height != 0.0:
-        raise ConfigError("faults.floor_height", faults.floor_height,
-                          "the floor change is not implemented yet; only 0 is accepted", source)
 
 
 def merge(base: Faults, override: Faults) -> Faults:

@@ -62,10 +62,10 @@ class MujocoPlant:
     """
 
     def __init__(self, robot: RobotModel, dt: float, q0: np.ndarray, v0: np.ndarray | None = None,
-                 mass_scale: float = 1.0):
+                 mass_scale: float = 1.0, terrain=None):
         self.robot = robot
         self.dt = float(dt)
-        self.model, self.substeps = build_mujoco_model(robot, dt)
+        self.model, self.substeps = build_mujoco_model(robot, dt, terrain)
         self.data = mujoco.MjData(self.model)
         if mass_scale != 1.0:
             scale_masses(self.model, self.data, mass_scale)
