@@ -1,0 +1,231 @@
+"""Where the runs of a sweep execute: a local process pool (default) or Dask distributed.
+
+Both take tasks (:class:`bid_wbc.sweep.spec.RunTask`) and a run function (a module-level
+function task -> outcome dict, :func:`bid_wbc.sweep.runner.execute` by default) and yield
+``(task, outcome)`` as runs finish.  A run's outcome does not depend on the engine or on the
+order (each run is seeded by its task; the reference runs are deterministic), so a table
+sorted by run id is the same row for row.
+
+Failures become outcomes with status "error":
+
+* the run itself fails or takes longer than its time budget: the worker reports it
+  (:func:`bid_wbc.sweep.runner.execute` checks the budget every 100 ticks);
+* the local pool also stops a worker that stays silent past the budget (``1.2 * budget + 5 s``:
+  a run stuck inside a C call) and replaces a worker that died (a crash, ``os._exit``, the OOM
+  killer), recording its exit code;
+* under Dask a task whose worker died is an error once the scheduler gives it up
+  (``KilledWorker``; the local cluster of ``--dask-local`` allows no retry, a remote scheduler
+  its own ``distributed.scheduler.allowed-failures``, 3 by default).
+"""
+from __future__ import annotations
+
+import multiprocessing
+import os
+import time
+import uuid
+from collections import deque
+from dataclasses import dataclass
+from multiprocessing.connection import wait
+from typing import Callable, Iterable, Iterator
+
+from ..errors import ConfigError
+from .runner import execute
+from .spec import RunTask
+
+RunFn = Callable[[RunTask], dict]
+HARD_KILL_FACTOR, HARD_KILL_GRACE = 1.2, 5.0
+"""The local pool stops a worker silent for ``factor * budget + grace`` [s]."""
+
+
+def default_workers() -> int:
+    """One worker per core available to this process."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _worker_main(conn) -> None:
+    """A pool worker: reports ready, then runs (function, task) messages until None."""
+    conn.send(("ready", os.getpid()))
+    while True:
+        try:
+            message = conn.recv()
+        except (EOFError, KeyboardInterrupt):
+            return
+        if message is None:
+            return
+        fn, task = message
+        conn.send(("done", fn(task)))
+
+
+@dataclass
+class _Slot:
+    process: multiprocessing.Process
+    conn: object
+    ready: bool = False
+    task: RunTask | None = None
+    started: float = 0.0
+
+
+class LocalEngine:
+    """``workers`` persistent worker processes (spawned: a clean interpreter that imports this
+    package from the same ``sys.path``), each running one task at a time."""
+
+    name = "local"
+
+    def __init__(self, workers: int | None = None):
+        self.workers = workers or default_workers()
+        if self.workers < 1:
+            raise ConfigError("--workers", workers, "an integer >= 1")
+        self._ctx = multiprocessing.get_context("spawn")
+
+    def describe(self) -> dict:
+        return {"engine": "local", "workers": self.workers}
+
+    def _start(self) -> _Slot:
+        parent, child = self._ctx.Pipe()
+        process = self._ctx.Process(target=_worker_main, args=(child,), daemon=True)
+        process.start()
+        child.close()
+        return _Slot(process, parent)
+
+    @staticmethod
+    def _stop(slot: _Slot, kill: bool = False) -> int | None:
+        if kill and slot.process.is_alive():
+            slot.process.kill()
+        slot.process.join(timeout=10)
+        slot.conn.close()
+        return slot.process.exitcode
+
+    def map(self, tasks: Iterable[RunTask], fn: RunFn = execute) -> Iterator[tuple[RunTask, dict]]:
+        pending = deque(tasks)
+        if not pending:
+            return
+        slots = [self._start() for _ in range(min(self.workers, len(pending)))]
+        try:
+            while pending or any(s.task is not None for s in slots):
+                for slot in slots:
+                    if slot.ready and slot.task is None and pending:
+                        slot.task, slot.started = pending.popleft(), time.perf_counter()
+                        slot.conn.send((fn, slot.task))
+                timeout = self._next_deadline(slots)
+                ready = wait([s.conn for s in slots], timeout=timeout)
+                for i, slot in enumerate(slots):
+                    finished = None
+                    if slot.conn in ready:
+                        try:
+                            kind, payload = slot.conn.recv()
+                        except (EOFError, OSError):
+                            code = self._stop(slot, kill=True)
+                            finished = slot.task, {"status": "error", "reason":
+                                                   f"worker died (exit code {code})"}
+                            slots[i] = self._start()
+                        else:
+                            if kind == "ready":
+                                slot.ready = True
+                            else:
+                                finished, slot.task = (slot.task, payload), None
+                    elif slot.task is not None and self._overdue(slot):
+                        self._stop(slot, kill=True)
+                        budget = slot.task.settings.time_budget
+                        finished = slot.task, {"status": "error", "reason":
+                                               f"time budget of {budget:g} s exceeded (the worker "
+                                               "did not answer and was stopped)"}
+                        slots[i] = self._start()
+                    if finished is not None and finished[0] is not None:
+                        yield finished
+        finally:
+            for slot in slots:
+                try:
+                    slot.conn.send(None)
+                except (OSError, ValueError):
+                    pass
+            for slot in slots:
+                if slot.task is not None:
+                    self._stop(slot, kill=True)
+                else:
+                    slot.process.join(timeout=2)
+                    self._stop(slot, kill=True)
+
+    @staticmethod
+    def _limit(task: RunTask) -> float:
+        return HARD_KILL_FACTOR * task.settings.time_budget + HARD_KILL_GRACE
+
+    def _overdue(self, slot: _Slot) -> bool:
+        return time.perf_counter() - slot.started > self._limit(slot.task)
+
+    def _next_deadline(self, slots) -> float:
+        now = time.perf_counter()
+        left = [s.started + self._limit(s.task) - now for s in slots if s.task is not None]
+        return max(0.05, min(left)) if left else 1.0
+
+
+class DaskEngine:
+    """Dask distributed: a running scheduler (``address`` "tcp://HOST:PORT") or a local cluster
+    of ``local_workers`` single-threaded worker processes on 127.0.0.1."""
+
+    name = "dask"
+
+    def __init__(self, address: str | None = None, local_workers: int | None = None):
+        if (address is None) == (local_workers is None):
+            raise ConfigError("--scheduler", address, "give a scheduler address or "
+                              "--dask-local N, not both")
+        if local_workers is not None and local_workers < 1:
+            raise ConfigError("--dask-local", local_workers, "an integer >= 1")
+        self.address, self.local_workers = address, local_workers
+
+    def describe(self) -> dict:
+        info = {"engine": "dask"}
+        if self.address:
+            info["scheduler"] = self.address
+        else:
+            info["local_workers"] = self.local_workers
+        return info
+
+    def _client(self):
+        import dask
+        from distributed import Client, LocalCluster
+
+        if self.address is not None:
+            try:
+                return Client(self.address, timeout="10s"), None
+            except OSError as exc:
+                raise ConfigError("--scheduler", self.address,
+                                  f"no Dask scheduler answers there ({exc})") from None
+        with dask.config.set({"distributed.scheduler.allowed-failures": 0,
+                              "distributed.worker.daemon": False}):
+            cluster = LocalCluster(n_workers=self.local_workers, threads_per_worker=1,
+                                   processes=True, host="127.0.0.1", dashboard_address=None,
+                                   silence_logs=40)
+            return Client(cluster), cluster
+
+    def map(self, tasks: Iterable[RunTask], fn: RunFn = execute) -> Iterator[tuple[RunTask, dict]]:
+        from distributed import as_completed
+
+        tasks = list(tasks)
+        if not tasks:
+            return
+        client, cluster = self._client()
+        token = uuid.uuid4().hex[:8]
+        try:
+            futures = {}
+            for task in tasks:
+                future = client.submit(fn, task, key=f"bid-sweep-{token}-{task.run_id}",
+                                       pure=False, retries=0)
+                futures[future.key] = (future, task)
+            for future in as_completed([f for f, _ in futures.values()]):
+                task = futures[future.key][1]
+                if future.status == "finished":
+                    outcome = future.result()
+                else:
+                    exc = future.exception()
+                    name = type(exc).__name__
+                    what = "worker died" if name == "KilledWorker" else "task failed"
+                    outcome = {"status": "error", "reason": f"{what} ({name}: {exc})"}
+                future.release()
+                yield task, outcome
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
