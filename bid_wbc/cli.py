@@ -1,4 +1,5 @@
-"""The ``bid-wbc`` command line: ``run``, ``view``, ``bench`` and ``reproduce``.
+"""The ``bid-wbc`` command line: ``run``, ``view``, ``bench``, ``reproduce``, ``sweep`` and
+``sweep-report``.
 
 The contract (README "Command line"): every option is checked, and every output path created
 or refused, before any simulation starts; a user error prints one line
@@ -235,6 +236,36 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--multibody", action="store_true",
                      help="the point-mass template against biped3d in MuJoCo on the same "
                           "scenarios: multibody.md, multibody.json and figures")
+
+    swp = sub.add_parser(
+        "sweep", help="run a controller over a grid / random sample of pushes and faults",
+        formatter_class=formatter,
+        epilog="writes DIR/results.csv (one row a run, sorted by run id) and DIR/sweep.json; "
+               "a rerun with the same --out\nskips the runs already in the table. Engines: a "
+               "local process pool (default), or Dask with --scheduler /\n--dask-local. Exit "
+               f"status 0 when the sweep completed (whatever its rows say).\n\n{EXIT_CODES}")
+    swp.add_argument("spec", help="sweep file (TOML), e.g. examples/sweeps/push_map.toml")
+    swp.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
+    swp.add_argument("--workers", type=_count("--workers"),
+                     help="local process pool size [one per core]")
+    swp.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                     help="run on this Dask distributed scheduler")
+    swp.add_argument("--dask-local", type=_count("--dask-local"), metavar="N",
+                     help="start a local Dask cluster of N worker processes on 127.0.0.1")
+    swp.add_argument("--time-budget", type=_number("--time-budget", positive=True), metavar="S",
+                     help="wall-clock budget of one run [s] (default: the spec's run.time_budget, "
+                          "60)")
+    swp.add_argument("--controller", action="append", default=[], metavar="NAME",
+                     help="run only this one of the spec's controllers (repeatable)")
+    swp.add_argument("--retry-errors", action="store_true",
+                     help="run again the rows whose status is error")
+    swp.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    srep = sub.add_parser("sweep-report", help="survival maps, curves and DOCS/robustness.md "
+                          "from sweep folders", epilog=EXIT_CODES)
+    srep.add_argument("dirs", nargs="+", metavar="DIR", help="folders written by bid-wbc sweep")
+    srep.add_argument("--out", required=True, metavar="DOCS",
+                      help="write DOCS/robustness.md and DOCS/img/robustness/*.png")
     return parser
 
 
@@ -517,8 +548,57 @@ def cmd_check_robot(args) -> int:
     return EXIT_OK if report.ok else EXIT_FELL
 
 
+def cmd_sweep(args) -> int:
+    """``bid-wbc sweep SPEC --out DIR``: validate everything, then run the sweep."""
+    from .sweep import DaskEngine, LocalEngine, load_sweep, run_sweep
+    from .validation import check_out_dir
+
+    spec = load_sweep(args.spec)
+    check_out_dir(args.out, "--out")
+    chosen = [o for o, v in (("--workers", args.workers), ("--scheduler", args.scheduler),
+                             ("--dask-local", args.dask_local)) if v is not None]
+    if len(chosen) > 1:
+        raise UsageError(f"{chosen[1]}: give one of --workers, --scheduler, --dask-local")
+    if args.scheduler is not None:
+        engine = DaskEngine(address=args.scheduler)
+    elif args.dask_local is not None:
+        engine = DaskEngine(local_workers=args.dask_local)
+    else:
+        engine = LocalEngine(args.workers)
+    labels = {Path(c).stem if c.endswith(".toml") else c: c for c in spec.controllers}
+    for name in args.controller:
+        if name not in labels:
+            raise UsageError(f"--controller = {name!r}: not in the sweep's controllers "
+                             f"({', '.join(labels)})")
+    controllers = [labels[n] for n in args.controller] or None
+    result = run_sweep(spec, args.out, engine, controllers=controllers,
+                       time_budget=args.time_budget, retry_errors=args.retry_errors,
+                       progress=not args.quiet)
+    counts = result.counts
+    timing = result.info["timing"]
+    rate = timing["robot_s_per_wall_s"]
+    print(f"sweep: {len(result.rows)} runs in {args.out}/results.csv: {counts['ok']} ok, "
+          f"{counts['fell']} fell, {counts['error']} error; ran {result.info['ran']} in "
+          f"{timing['wall_s']:.1f} s" + (f" ({rate:.1f} robot-s per s)" if rate else ""))
+    return EXIT_OK
+
+
+def cmd_sweep_report(args) -> int:
+    """``bid-wbc sweep-report DIR... --out DOCS``."""
+    from .sweep.report import load_sweep_dir, write_report
+    from .validation import check_out_dir
+
+    for folder in args.dirs:
+        load_sweep_dir(folder)  # every folder readable before anything is written
+    check_out_dir(args.out, "--out")
+    command = "bid-wbc sweep-report " + " ".join(args.dirs) + f" --out {args.out}"
+    path = write_report(args.dirs, args.out, command=command)
+    print(f"wrote {path}")
+    return EXIT_OK
+
+
 COMMANDS = {"run": cmd_run, "view": cmd_view, "bench": cmd_bench, "reproduce": cmd_reproduce,
-            "check-robot": cmd_check_robot}
+            "check-robot": cmd_check_robot, "sweep": cmd_sweep, "sweep-report": cmd_sweep_report}
 
 
 def _error(message: str) -> None:

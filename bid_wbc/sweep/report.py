@@ -1,0 +1,269 @@
+"""Plots and a Markdown report of finished sweeps (``bid-wbc sweep-report DIR... --out DOCS``).
+
+For every sweep folder (``results.csv`` + ``sweep.json``):
+
+* survival maps (PNG heatmaps, one panel per controller side by side): push magnitude x
+  direction and magnitude x onset phase, when the sweep varies those axes; a cell is the
+  fraction of its runs that did not fall (error rows left out), grid values as they are,
+  random samples binned;
+* survival-rate curves over every other varied axis (fault levels, speed, ...), one panel per
+  controller;
+* a table per controller: runs, ok / fell / error, survival rate (ok / (ok + fell)) with its
+  95 % Wilson interval, the median recovery steps and worst touch-down error of the survived
+  runs, the median peak leg force.
+
+``DOCS/robustness.md`` holds the tables and links the figures in ``DOCS/img/robustness/``.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError
+from .axes import AXES
+from .results import load_table
+
+MAP_PAIRS = (("push_angle", "push_force"), ("push_phase", "push_force"))
+GRID_LIMIT = 16
+"""An axis with at most this many distinct values is drawn per value, else binned."""
+BINS = {"push_angle": 12, "push_phase": 10}
+DEFAULT_BINS = 8
+
+
+def load_sweep_dir(path: str | Path) -> dict:
+    """``{"name", "path", "rows", "info"}`` of a finished sweep folder."""
+    path = Path(path)
+    table, meta = path / "results.csv", path / "sweep.json"
+    if not table.is_file() or not meta.is_file():
+        raise ConfigError("sweep folder", str(path), "needs results.csv and sweep.json (run "
+                          "bid-wbc sweep SPEC --out DIR first)")
+    info = json.loads(meta.read_text(encoding="utf-8"))
+    return {"name": path.name, "path": path, "rows": load_table(table), "info": info}
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95 % Wilson score interval of a rate k / n."""
+    if n == 0:
+        return (math.nan, math.nan)
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return centre - half, centre + half
+
+
+def controllers_of(rows: list[dict]) -> list[str]:
+    return list(dict.fromkeys(r["controller"] for r in rows))
+
+
+def summary_table(rows: list[dict]) -> list[dict]:
+    """One record per controller (see the module docstring)."""
+    out = []
+    for name in controllers_of(rows):
+        mine = [r for r in rows if r["controller"] == name]
+        ok = [r for r in mine if r["status"] == "ok"]
+        fell = sum(1 for r in mine if r["status"] == "fell")
+        error = sum(1 for r in mine if r["status"] == "error")
+        n = len(ok) + fell
+        rec = [r["recovery_steps"] for r in ok if r["recovery_steps"] is not None]
+        tde = [r["td_error_max"] for r in ok if r["td_error_max"] is not None]
+        force = [r["peak_leg_force"] for r in mine if r["peak_leg_force"] is not None]
+        out.append({"controller": name, "runs": len(mine), "ok": len(ok), "fell": fell,
+                    "error": error, "survival": len(ok) / n if n else math.nan,
+                    "interval": wilson(len(ok), n),
+                    "not_recovered": len(ok) - len(rec),
+                    "median_recovery_steps": float(np.median(rec)) if rec else math.nan,
+                    "median_td_error_max": float(np.median(tde)) if tde else math.nan,
+                    "median_peak_leg_force": float(np.median(force)) if force else math.nan})
+    return out
+
+
+def _edges(values: np.ndarray, name: str) -> tuple[np.ndarray, list[str]]:
+    """Bin edges and labels of an axis: one bin per distinct value (few), else equal bins."""
+    distinct = np.unique(values)
+    if len(distinct) <= GRID_LIMIT:
+        mids = (distinct[1:] + distinct[:-1]) / 2
+        edges = np.concatenate(([-np.inf], mids, [np.inf]))
+        return edges, [f"{v:g}" for v in distinct]
+    lo, hi = float(values.min()), float(values.max())
+    if name == "push_angle":
+        lo, hi = 0.0, 360.0
+    elif name == "push_phase":
+        lo, hi = min(lo, 0.0), max(hi, 1.0)
+    count = BINS.get(name, DEFAULT_BINS)
+    edges = np.linspace(lo, hi, count + 1)
+    edges[-1] = np.nextafter(edges[-1], np.inf)
+    labels = [f"{(a + b) / 2:.3g}" for a, b in zip(edges[:-1], edges[1:])]
+    return edges, labels
+
+
+def _values(rows, name) -> np.ndarray:
+    values = np.array([r[name] for r in rows], dtype=float)
+    return np.mod(values, 360.0) if name == "push_angle" else values
+
+
+def survival_grid(rows: list[dict], x: str, y: str, all_rows: list[dict]):
+    """Survival rate (ny, nx) and run counts over the bins of axes ``x`` and ``y``."""
+    xe, xl = _edges(_values(all_rows, x), x)
+    ye, yl = _edges(_values(all_rows, y), y)
+    rate = np.full((len(yl), len(xl)), np.nan)
+    count = np.zeros((len(yl), len(xl)), dtype=int)
+    used = [r for r in rows if r["status"] in ("ok", "fell")]
+    if used:
+        xi = np.digitize(_values(used, x), xe) - 1
+        yi = np.digitize(_values(used, y), ye) - 1
+        ok = np.array([r["status"] == "ok" for r in used])
+        for j in range(len(yl)):
+            for i in range(len(xl)):
+                cell = (xi == i) & (yi == j)
+                count[j, i] = int(cell.sum())
+                if count[j, i]:
+                    rate[j, i] = ok[cell].mean()
+    return rate, count, xl, yl
+
+
+def _label(name: str) -> str:
+    info = AXES[name]
+    return f"{name} [{info.unit}]"
+
+
+def plot_map(sweep: dict, x: str, y: str, out: Path) -> Path:
+    """Survival heatmap of ``y`` over ``x``, one panel per controller."""
+    from ..reproduce.common import save_figure, setup_matplotlib
+
+    plt = setup_matplotlib()
+    rows = sweep["rows"]
+    names = controllers_of(rows)
+    fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names) + 0.8, 3.6), squeeze=False)
+    image = None
+    for ax, name in zip(axes[0], names):
+        rate, count, xl, yl = survival_grid([r for r in rows if r["controller"] == name], x, y,
+                                            rows)
+        image = ax.imshow(rate, origin="lower", aspect="auto", cmap="RdYlGn", vmin=0, vmax=1)
+        ax.set_xticks(range(len(xl)), xl, rotation=90 if len(xl) > 8 else 0)
+        ax.set_yticks(range(len(yl)), yl)
+        ax.set_xlabel(_label(x))
+        ax.set_ylabel(_label(y))
+        ax.grid(False)
+        ax.set_title(f"{name}: survived {np.nansum(rate * count) / max(count.sum(), 1):.0%}")
+        if rate.size <= 200:
+            for j in range(rate.shape[0]):
+                for i in range(rate.shape[1]):
+                    if count[j, i]:
+                        ax.text(i, j, f"{rate[j, i]:.0%}" if count[j, i] > 1 else
+                                ("ok" if rate[j, i] else "fell"), ha="center", va="center",
+                                fontsize=6)
+    fig.colorbar(image, ax=list(axes[0]), label="survival rate")
+    return save_figure(fig, out, f"{sweep['name']}_{y}_{x}.png")
+
+
+def plot_curves(sweep: dict, names_axes: list[str], out: Path) -> Path:
+    """Survival rate over each axis (rows) for each controller (columns)."""
+    from ..reproduce.common import save_figure, setup_matplotlib
+
+    plt = setup_matplotlib()
+    rows = sweep["rows"]
+    names = controllers_of(rows)
+    fig, axes = plt.subplots(len(names_axes), len(names), squeeze=False,
+                             figsize=(3.8 * len(names), 2.6 * len(names_axes)))
+    for r, axis in enumerate(names_axes):
+        edges, labels = _edges(_values(rows, axis), axis)
+        for c, name in enumerate(names):
+            ax = axes[r][c]
+            used = [row for row in rows if row["controller"] == name
+                    and row["status"] in ("ok", "fell")]
+            idx = np.digitize(_values(used, axis), edges) - 1 if used else np.zeros(0, int)
+            ok = np.array([row["status"] == "ok" for row in used])
+            rate = [ok[idx == i].mean() if np.any(idx == i) else np.nan for i in range(len(labels))]
+            ax.plot(range(len(labels)), rate, "o-")
+            ax.set_xticks(range(len(labels)), labels, rotation=90 if len(labels) > 8 else 0)
+            ax.set_ylim(-0.05, 1.05)
+            ax.set_xlabel(_label(axis))
+            ax.set_ylabel("survival rate")
+            ax.set_title(name)
+    fig.tight_layout()
+    return save_figure(fig, out, f"{sweep['name']}_curves.png")
+
+
+def _fmt(value, spec: str) -> str:
+    return "n/a" if value is None or (isinstance(value, float) and math.isnan(value)) \
+        else format(value, spec)
+
+
+def sweep_section(sweep: dict, img_dir: Path, docs_dir: Path) -> list[str]:
+    """The Markdown of one sweep (and its figures, written into ``img_dir``)."""
+    info, rows = sweep["info"], sweep["rows"]
+    spec = info["spec"]
+    varied = [name for name in AXES if name in spec["axes"]]
+    lines = [f"## {sweep['name']}", ""]
+    if spec.get("description"):
+        lines += [spec["description"], ""]
+    sample = spec["sample"]
+    how = (f"{sample['count']:,} seeded random samples (seed {sample['seed']})"
+           if sample["mode"] == "random" else "a grid")
+    timing = info.get("timing", {})
+    lines += [f"{len(rows):,} runs: {how} over {', '.join(varied) or 'no axis'}; robot "
+              f"`{spec['robot']}`, tracker `{spec['tracker']}`, fixed "
+              + (", ".join(f"{k} = {v:g} {AXES[k].unit}" for k, v in spec["fixed"].items())
+                 or "nothing")
+              + f"; push onset counted from touch-down {spec['run']['settle_steps']} of the "
+              f"unperturbed run; leg-length limit "
+              + (f"{spec['run']['max_leg_length']:g} m" if spec['run']['max_leg_length'] else "none")
+              + f". Engine {info['engine']}, {timing.get('wall_s', 0):.0f} s wall "
+              f"(last invocation, {info.get('ran', 0)} runs).", ""]
+    lines += ["| controller | runs | ok | fell | error | survival rate (95 % CI) | "
+              "median recovery steps | median worst TD error [m] | median peak leg force [N] |",
+              "|---|---:|---:|---:|---:|---|---:|---:|---:|"]
+    for rec in summary_table(rows):
+        lo, hi = rec["interval"]
+        lines.append(f"| {rec['controller']} | {rec['runs']} | {rec['ok']} | {rec['fell']} | "
+                     f"{rec['error']} | {_fmt(rec['survival'], '.1%')} ({_fmt(lo, '.1%')}-"
+                     f"{_fmt(hi, '.1%')}) | {_fmt(rec['median_recovery_steps'], 'g')} | "
+                     f"{_fmt(rec['median_td_error_max'], '.3f')} | "
+                     f"{_fmt(rec['median_peak_leg_force'], '.0f')} |")
+    errors = [r for r in rows if r["status"] == "error"]
+    if errors:
+        reasons = {}
+        for r in errors:
+            reasons.setdefault(r["reason"].split(" (")[0][:120], 0)
+            reasons[r["reason"].split(" (")[0][:120]] += 1
+        lines += ["", "Error rows (not in the survival rates): "
+                  + "; ".join(f"{n} x {why}" for why, n in sorted(reasons.items()))]
+    lines.append("")
+    figures = []
+    for x, y in MAP_PAIRS:
+        if x in varied and y in varied:
+            figures.append(plot_map(sweep, x, y, img_dir))
+    others = [a for a in varied if a not in ("push_angle", "push_phase")]
+    if others:
+        figures.append(plot_curves(sweep, others, img_dir))
+    for path in figures:
+        rel = path.relative_to(docs_dir) if docs_dir in path.parents else path
+        lines += [f"![{path.stem}]({rel.as_posix()})", ""]
+    return lines
+
+
+def write_report(sweep_dirs: list[str | Path], docs_dir: str | Path,
+                 command: str | None = None) -> Path:
+    """Write ``docs_dir/robustness.md`` and its figures; return the Markdown path."""
+    docs_dir = Path(docs_dir).resolve()
+    sweeps = [load_sweep_dir(d) for d in sweep_dirs]
+    img_dir = docs_dir / "img" / "robustness"
+    img_dir.mkdir(parents=True, exist_ok=True)
+    lines = ["# Robustness sweeps", "",
+             "Generated by `bid-wbc sweep-report` from the tables of `bid-wbc sweep` (see the "
+             "README, \"Robustness sweeps\"). Survival rate = runs that did not fall / runs "
+             "that ran (error rows, e.g. a fault model not available, are counted apart). "
+             "Recovery steps: touch-downs after the push onset that missed the template's "
+             "touch-down target by 1 cm or more before every later one stayed within 1 cm "
+             "(survived runs that recovered). Worst TD error: the largest "
+             "|CoM at touch-down - planned touch-down CoM| after the push.", ""]
+    if command:
+        lines += ["Regenerate:", "", "```bash", command, "```", ""]
+    for sweep in sweeps:
+        lines += sweep_section(sweep, img_dir, docs_dir)
+    path = docs_dir / "robustness.md"
+    path.write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
+    return path

@@ -1,0 +1,186 @@
+"""bid-wbc sweep: the same table on every engine, known outcomes, crashes and time-budget
+overruns as error rows, resume, spec errors, the CLI and the report."""
+from __future__ import annotations
+
+import csv
+
+import pytest
+
+from bid_wbc.cli import main
+from bid_wbc.errors import ConfigError
+from bid_wbc.sweep import DaskEngine, LocalEngine, run_sweep, sweep_from_dict
+from bid_wbc.sweep.report import write_report
+from sweep_helpers import CRASH_FORCE, HANG_FORCE, crash_or_run
+
+# 32 short runs: touch-down 1 as the reference (0.14 s), 1 s after the push
+SMALL = {
+    "controller": "paper",
+    "run": {"settle_steps": 1, "after_push": 1.0, "max_leg_length": 1.5},
+    "fixed": {"speed": 1.0, "push_duration": 0.1},
+    "axes": {"push_force": [0.0, 50.0, 400.0, 5000.0], "push_angle": [0.0, 90.0, 180.0, 270.0],
+             "push_phase": {"min": 0.0, "max": 0.5, "count": 2}},
+}
+RANDOM = {**SMALL, "axes": {"push_force": {"min": 0.0, "max": 800.0},
+                             "push_angle": {"min": 0.0, "max": 360.0},
+                             "push_duration": [0.05, 0.1]},
+          "fixed": {"speed": 1.0}, "sample": {"mode": "random", "count": 24, "seed": 3}}
+
+
+def spec_of(data: dict):
+    return sweep_from_dict(data, "test")
+
+
+@pytest.fixture(scope="module")
+def tables(tmp_path_factory):
+    """The small grid sweep on three engines: folder of each."""
+    root = tmp_path_factory.mktemp("sweeps")
+    spec = spec_of(SMALL)
+    out = {}
+    for name, engine in (("one", LocalEngine(1)), ("two", LocalEngine(2)),
+                         ("dask", DaskEngine(local_workers=2))):
+        out[name] = root / name
+        run_sweep(spec, out[name], engine, progress=False)
+    return out
+
+
+def rows_of(folder) -> list[dict]:
+    with (folder / "results.csv").open(newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+def test_engines_give_the_same_table_row_for_row(tables):
+    texts = {name: (folder / "results.csv").read_text() for name, folder in tables.items()}
+    assert texts["one"] == texts["two"] == texts["dask"]
+    rows = rows_of(tables["one"])
+    assert len(rows) == 32
+    assert [r["run_id"] for r in rows] == sorted(r["run_id"] for r in rows)
+    assert list(rows[0])[:6] == ["run_id", "index", "controller", "push_force", "push_angle",
+                                 "push_phase"]
+
+
+def test_a_survivable_push_survives_and_a_fatal_one_falls_with_its_reason(tables):
+    rows = rows_of(tables["two"])
+    lateral_50 = [r for r in rows if r["push_force"] == "50" and r["push_angle"] == "90"]
+    assert lateral_50 and all(r["status"] == "ok" for r in lateral_50)
+    assert all(float(r["td_error_max"]) > 0 and r["recovery_steps"] != "" for r in lateral_50)
+    huge = [r for r in rows if r["push_force"] == "5000"]
+    assert huge and all(r["status"] == "fell" for r in huge)
+    assert all("leg length" in r["reason"] and float(r["fall_time"]) > float(r["push_start"])
+               for r in huge)
+    unpushed = [r for r in rows if r["push_force"] == "0"]
+    assert all(r["status"] == "ok" and r["recovery_steps"] == "0" for r in unpushed)
+
+
+def test_random_samples_are_seeded_and_the_same_on_every_engine(tmp_path):
+    spec = spec_of(RANDOM)
+    run_sweep(spec, tmp_path / "a", LocalEngine(2), progress=False)
+    run_sweep(spec, tmp_path / "b", DaskEngine(local_workers=1), progress=False)
+    a, b = ((tmp_path / d / "results.csv").read_text() for d in "ab")
+    assert a == b and len(a.splitlines()) == 25
+    forces = {r["push_force"] for r in rows_of(tmp_path / "a")}
+    assert len(forces) == 24  # drawn, not repeated
+
+
+def test_a_killed_worker_and_a_hung_one_become_error_rows(tmp_path):
+    data = {**SMALL, "run": {**SMALL["run"], "time_budget": 1.0},
+            "axes": {"push_force": [50.0, CRASH_FORCE, 100.0, HANG_FORCE, 150.0]}}
+    result = run_sweep(spec_of(data), tmp_path, LocalEngine(2), run_fn=crash_or_run,
+                       progress=False)
+    status = {r["push_force"]: (r["status"], r["reason"]) for r in result.rows.values()}
+    assert status["666"] == ("error", "worker died (exit code 3)")
+    assert status["777"][0] == "error" and "time budget of 1 s exceeded" in status["777"][1]
+    assert all(status[f][0] == "ok" for f in ("50", "100", "150"))
+
+
+def test_a_killed_dask_worker_becomes_an_error_row(tmp_path, monkeypatch):
+    import sweep_helpers
+    from pathlib import Path
+
+    # the Dask worker processes import the helper module from PYTHONPATH
+    here = str(Path(sweep_helpers.__file__).parent)
+    monkeypatch.setenv("PYTHONPATH", here + ":" + __import__("os").environ.get("PYTHONPATH", ""))
+    data = {**SMALL, "axes": {"push_force": [50.0, CRASH_FORCE]}}
+    result = run_sweep(spec_of(data), tmp_path, DaskEngine(local_workers=1), run_fn=crash_or_run,
+                       progress=False)
+    status = {r["push_force"]: (r["status"], r["reason"]) for r in result.rows.values()}
+    assert status["50"][0] == "ok"
+    assert status["666"][0] == "error" and status["666"][1].startswith("worker died (KilledWorker")
+
+
+def test_a_run_over_its_time_budget_is_an_error_row(tmp_path):
+    data = {**SMALL, "run": {**SMALL["run"], "duration": 30.0},
+            "axes": {"push_force": [50.0, 100.0]}}
+    result = run_sweep(spec_of(data), tmp_path, LocalEngine(2), time_budget=0.3, progress=False)
+    for row in result.rows.values():
+        assert row["status"] == "error" and row["reason"].startswith("time budget of 0.3 s")
+
+
+def test_faults_the_loop_rejects_are_error_rows(tmp_path):
+    data = {**SMALL, "axes": {"mass_error": [0.0, 10.0]}}
+    rows = run_sweep(spec_of(data), tmp_path, LocalEngine(1), progress=False).rows
+    by_level = {r["mass_error"]: r for r in rows.values()}
+    assert by_level["0"]["status"] == "ok"
+    # until the fault models land the loop refuses them; afterwards the run simply runs
+    assert by_level["10"]["status"] in ("ok", "fell") or \
+        "ConfigError: faults" in by_level["10"]["reason"]
+
+
+def test_a_rerun_resumes(tables, tmp_path):
+    full = (tables["one"] / "results.csv").read_text()
+    lines = full.splitlines(keepends=True)
+    out = tmp_path / "resume"
+    out.mkdir()
+    (out / "sweep.json").write_text((tables["one"] / "sweep.json").read_text())
+    # 4 rows missing and the last one cut off, as an interrupted sweep leaves it
+    (out / "results.csv").write_text("".join(lines[:10] + lines[14:-1]) + lines[-1][:20])
+    result = run_sweep(spec_of(SMALL), out, LocalEngine(2), progress=False)
+    assert result.info["ran"] == 5 and result.info["skipped"] == 27
+    assert (out / "results.csv").read_text() == full
+    again = run_sweep(spec_of(SMALL), out, LocalEngine(1), progress=False)
+    assert again.info["ran"] == 0
+    other = {**SMALL, "axes": {"push_force": [1.0]}}
+    with pytest.raises(ConfigError) as err:
+        run_sweep(spec_of(other), out, LocalEngine(1), progress=False)
+    assert err.value.field == "--out"
+
+
+@pytest.mark.parametrize("change, field", [
+    ({"tracker": "fast"}, "tracker"),
+    ({"axes": {"push_forse": [1.0]}}, "axes.push_forse"),
+    ({"axes": {"push_force": [-5.0]}}, "axes.push_force"),
+    ({"axes": {"push_force": {"min": 0.0, "max": 10.0}}}, "axes.push_force.count"),
+    ({"axes": {"delay_ticks": [1.5]}}, "axes.delay_ticks"),
+    ({"fixed": {"speed": 99.0}}, "fixed.speed"),
+    ({"sample": {"mode": "random"}}, "sample.count"),
+    ({"sample": {"mode": "sobol"}}, "sample.mode"),
+    ({"run": {"settle_steps": 0}}, "run.settle_steps"),
+    ({"run": {"max_leg_length": "long"}}, "run.max_leg_length"),
+    ({"controller": []}, "controller"),
+    ({"extra": 1}, "sweep.extra"),
+])
+def test_spec_errors_name_the_field(change, field):
+    with pytest.raises(ConfigError) as err:
+        spec_of({**SMALL, **change})
+    assert err.value.field == field
+
+
+def test_cli_sweep_and_report(tables, tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[axes]\npush_angle = "north"\n')
+    assert main(["sweep", str(bad), "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "axes.push_angle" in err
+    assert not (tmp_path / "x").exists()
+    assert main(["sweep", str(bad), "--out", str(tmp_path / "x"), "--workers", "0"]) == 2
+    spec = tmp_path / "one.toml"
+    spec.write_text('controller = "paper"\n[run]\nsettle_steps = 1\nafter_push = 0.3\n'
+                    '[axes]\npush_force = [0.0, 50.0]\n')
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "1",
+                 "--quiet"]) == 0
+    assert "2 runs" in capsys.readouterr().out
+    assert main(["sweep-report", str(tables["one"]), "--out", str(tmp_path / "docs")]) == 0
+    text = (tmp_path / "docs" / "robustness.md").read_text()
+    assert "| paper | 32 |" in text
+    images = sorted(p.name for p in (tmp_path / "docs" / "img" / "robustness").glob("*.png"))
+    assert images == ["one_curves.png", "one_push_force_push_angle.png",
+                      "one_push_force_push_phase.png"]
