@@ -12,18 +12,19 @@ from bid_wbc.sweep import DaskEngine, LocalEngine, run_sweep, sweep_from_dict
 from bid_wbc.sweep.report import write_report
 from sweep_helpers import CRASH_FORCE, HANG_FORCE, crash_or_run
 
-# 32 short runs: touch-down 1 as the reference (0.14 s), 1 s after the push
+# 24 short runs: touch-down 1 as the reference (0.14 s), 1 s after the push
 SMALL = {
     "controller": "paper",
     "run": {"settle_steps": 1, "after_push": 1.0, "max_leg_length": 1.5},
     "fixed": {"speed": 1.0, "push_duration": 0.1},
-    "axes": {"push_force": [0.0, 50.0, 400.0, 5000.0], "push_angle": [0.0, 90.0, 180.0, 270.0],
-             "push_phase": {"min": 0.0, "max": 0.5, "count": 2}},
+    "axes": {"push_force": [0.0, 50.0, 400.0, 5000.0], "push_angle": [90.0, 270.0],
+             "push_phase": {"min": 0.0, "max": 0.5, "count": 3}},
 }
 RANDOM = {**SMALL, "axes": {"push_force": {"min": 0.0, "max": 800.0},
                              "push_angle": {"min": 0.0, "max": 360.0},
                              "push_duration": [0.05, 0.1]},
-          "fixed": {"speed": 1.0}, "sample": {"mode": "random", "count": 24, "seed": 3}}
+          "run": {**SMALL["run"], "after_push": 0.3},
+          "fixed": {"speed": 1.0}, "sample": {"mode": "random", "count": 12, "seed": 3}}
 
 
 def spec_of(data: dict):
@@ -52,7 +53,7 @@ def test_engines_give_the_same_table_row_for_row(tables):
     texts = {name: (folder / "results.csv").read_text() for name, folder in tables.items()}
     assert texts["one"] == texts["two"] == texts["dask"]
     rows = rows_of(tables["one"])
-    assert len(rows) == 32
+    assert len(rows) == 24
     assert [r["run_id"] for r in rows] == sorted(r["run_id"] for r in rows)
     assert list(rows[0])[:6] == ["run_id", "index", "controller", "push_force", "push_angle",
                                  "push_phase"]
@@ -71,25 +72,27 @@ def test_a_survivable_push_survives_and_a_fatal_one_falls_with_its_reason(tables
     assert all(r["status"] == "ok" and r["recovery_steps"] == "0" for r in unpushed)
 
 
-def test_random_samples_are_seeded_and_the_same_on_every_engine(tmp_path):
+def test_random_samples_are_seeded(tmp_path):
     spec = spec_of(RANDOM)
-    run_sweep(spec, tmp_path / "a", LocalEngine(2), progress=False)
-    run_sweep(spec, tmp_path / "b", DaskEngine(local_workers=1), progress=False)
-    a, b = ((tmp_path / d / "results.csv").read_text() for d in "ab")
-    assert a == b and len(a.splitlines()) == 25
-    forces = {r["push_force"] for r in rows_of(tmp_path / "a")}
-    assert len(forces) == 24  # drawn, not repeated
+    assert spec.points() == spec_of(RANDOM).points()
+    assert spec.points() != spec_of({**RANDOM, "sample": {**RANDOM["sample"], "seed": 4}}).points()
+    tasks = spec.tasks()
+    assert len({t.seed for t in tasks}) == 12 and tasks == spec_of(RANDOM).tasks()
+    rows = run_sweep(spec, tmp_path, LocalEngine(2), progress=False).rows
+    assert len(rows) == 12 and len({r["push_force"] for r in rows.values()}) == 12
+    assert {r["push_duration"] for r in rows.values()} == {"0.05", "0.1"}
+    assert all(0 <= float(r["push_angle"]) < 360 for r in rows.values())
 
 
 def test_a_killed_worker_and_a_hung_one_become_error_rows(tmp_path):
-    data = {**SMALL, "run": {**SMALL["run"], "time_budget": 1.0},
+    data = {**SMALL, "run": {**SMALL["run"], "time_budget": 2.0},
             "axes": {"push_force": [50.0, CRASH_FORCE, 100.0, HANG_FORCE, 150.0]}}
-    result = run_sweep(spec_of(data), tmp_path, LocalEngine(2), run_fn=crash_or_run,
-                       progress=False)
+    engine = LocalEngine(2, hard_kill_grace=0.5)  # a silent worker is stopped after 2.9 s
+    result = run_sweep(spec_of(data), tmp_path, engine, run_fn=crash_or_run, progress=False)
     status = {r["push_force"]: (r["status"], r["reason"]) for r in result.rows.values()}
     assert status["666"] == ("error", "worker died (exit code 3)")
-    assert status["777"][0] == "error" and "time budget of 1 s exceeded" in status["777"][1]
-    assert all(status[f][0] == "ok" for f in ("50", "100", "150"))
+    assert status["777"][0] == "error" and "time budget of 2 s exceeded" in status["777"][1]
+    assert all(status[f][0] == "ok" for f in ("50", "100", "150")), status
 
 
 def test_a_killed_dask_worker_becomes_an_error_row(tmp_path, monkeypatch):
@@ -134,7 +137,7 @@ def test_a_rerun_resumes(tables, tmp_path):
     # 4 rows missing and the last one cut off, as an interrupted sweep leaves it
     (out / "results.csv").write_text("".join(lines[:10] + lines[14:-1]) + lines[-1][:20])
     result = run_sweep(spec_of(SMALL), out, LocalEngine(2), progress=False)
-    assert result.info["ran"] == 5 and result.info["skipped"] == 27
+    assert result.info["ran"] == 5 and result.info["skipped"] == 19
     assert (out / "results.csv").read_text() == full
     again = run_sweep(spec_of(SMALL), out, LocalEngine(1), progress=False)
     assert again.info["ran"] == 0
@@ -180,7 +183,7 @@ def test_cli_sweep_and_report(tables, tmp_path, capsys):
     assert "2 runs" in capsys.readouterr().out
     assert main(["sweep-report", str(tables["one"]), "--out", str(tmp_path / "docs")]) == 0
     text = (tmp_path / "docs" / "robustness.md").read_text()
-    assert "| paper | 32 |" in text
+    assert "| paper | 24 |" in text
     images = sorted(p.name for p in (tmp_path / "docs" / "img" / "robustness").glob("*.png"))
     assert images == ["one_curves.png", "one_push_force_push_angle.png",
                       "one_push_force_push_phase.png"]

@@ -70,14 +70,20 @@ class _Slot:
 
 class LocalEngine:
     """``workers`` persistent worker processes (spawned: a clean interpreter that imports this
-    package from the same ``sys.path``), each running one task at a time."""
+    package from the same ``sys.path``), each running one task at a time; a worker silent for
+    ``1.2 * budget + hard_kill_grace`` [s] is stopped.
+
+    Like every ``multiprocessing`` "spawn" user, a script that runs a sweep needs the
+    ``if __name__ == "__main__":`` guard (the workers import the main module).
+    """
 
     name = "local"
 
-    def __init__(self, workers: int | None = None):
-        self.workers = workers or default_workers()
-        if self.workers < 1:
+    def __init__(self, workers: int | None = None, hard_kill_grace: float = HARD_KILL_GRACE):
+        self.workers = default_workers() if workers is None else workers
+        if isinstance(self.workers, bool) or not isinstance(self.workers, int) or self.workers < 1:
             raise ConfigError("--workers", workers, "an integer >= 1")
+        self.hard_kill_grace = hard_kill_grace
         self._ctx = multiprocessing.get_context("spawn")
 
     def describe(self) -> dict:
@@ -148,9 +154,8 @@ class LocalEngine:
                     slot.process.join(timeout=2)
                     self._stop(slot, kill=True)
 
-    @staticmethod
-    def _limit(task: RunTask) -> float:
-        return HARD_KILL_FACTOR * task.settings.time_budget + HARD_KILL_GRACE
+    def _limit(self, task: RunTask) -> float:
+        return HARD_KILL_FACTOR * task.settings.time_budget + self.hard_kill_grace
 
     def _overdue(self, slot: _Slot) -> bool:
         return time.perf_counter() - slot.started > self._limit(slot.task)
