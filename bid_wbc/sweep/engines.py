@@ -35,6 +35,9 @@ from .spec import RunTask
 RunFn = Callable[[RunTask], dict]
 HARD_KILL_FACTOR, HARD_KILL_GRACE = 1.2, 5.0
 """The local pool stops a worker silent for ``factor * budget + grace`` [s]."""
+MAX_STARTUP_DEATHS = 3
+"""Workers that may die before their first task before the pool gives up (an environment in
+which this package cannot be imported would otherwise respawn them forever)."""
 
 
 def default_workers() -> int:
@@ -109,6 +112,7 @@ class LocalEngine:
         if not pending:
             return
         slots = [self._start() for _ in range(min(self.workers, len(pending)))]
+        startup_deaths = 0
         try:
             while pending or any(s.task is not None for s in slots):
                 for slot in slots:
@@ -124,6 +128,12 @@ class LocalEngine:
                             kind, payload = slot.conn.recv()
                         except (EOFError, OSError):
                             code = self._stop(slot, kill=True)
+                            if not slot.ready:
+                                startup_deaths += 1
+                                if startup_deaths > MAX_STARTUP_DEATHS:
+                                    raise RuntimeError(
+                                        f"sweep workers die while starting (exit code {code}): "
+                                        "can they import bid_wbc (PYTHONPATH)?")
                             finished = slot.task, {"status": "error", "reason":
                                                    f"worker died (exit code {code})"}
                             slots[i] = self._start()

@@ -29,8 +29,8 @@
     count = 1000           # an axis is then {min, max} (uniform) or a list (choices))
     seed = 0               # seeds the random samples and each run's fault noise
 
-Each run gets a run id ``<index>-<controller>`` (``00012-paper``): the index of its point in
-the grid (canonical axis order, the last axis fastest) or of its random sample.
+Each run gets a run id ``<index>-<controller>`` (``00012-paper``, at least 5 digits): the index
+of its point in the grid (canonical axis order, the last axis fastest) or of its random sample.
 """
 from __future__ import annotations
 
@@ -117,9 +117,11 @@ class SweepSpec:
         settings = self.settings if time_budget is None else \
             RunSettings(**{**asdict(self.settings), "time_budget": time_budget})
         tasks = []
-        for index, point in enumerate(self.points()):
+        points = self.points()
+        width = max(5, len(str(len(points) - 1)))  # run ids sort as their indices
+        for index, point in enumerate(points):
             for controller in controllers or self.controllers:
-                tasks.append(RunTask(f"{index:05d}-{controller_label(controller)}", index,
+                tasks.append(RunTask(f"{index:0{width}d}-{controller_label(controller)}", index,
                                      controller, self.robot, self.tracker, self.scenario,
                                      point, run_seed(self.seed, index), settings))
         return sorted(tasks, key=lambda t: t.run_id)
