@@ -175,15 +175,34 @@ def test_cli_sweep_and_report(tables, tmp_path, capsys):
     assert err.count("\n") == 1 and "axes.push_angle" in err
     assert not (tmp_path / "x").exists()
     assert main(["sweep", str(bad), "--out", str(tmp_path / "x"), "--workers", "0"]) == 2
+    assert "--workers" in capsys.readouterr().err
     spec = tmp_path / "one.toml"
     spec.write_text('controller = "paper"\n[run]\nsettle_steps = 1\nafter_push = 0.3\n'
                     '[axes]\npush_force = [0.0, 50.0]\n')
     assert main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "1",
                  "--quiet"]) == 0
     assert "2 runs" in capsys.readouterr().out
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--controller", "raibert"]) == 2
+    assert "--controller = 'raibert'" in capsys.readouterr().err
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "1",
+                 "--dask-local", "1"]) == 2
     assert main(["sweep-report", str(tables["one"]), "--out", str(tmp_path / "docs")]) == 0
     text = (tmp_path / "docs" / "robustness.md").read_text()
     assert "| paper | 24 |" in text
     images = sorted(p.name for p in (tmp_path / "docs" / "img" / "robustness").glob("*.png"))
     assert images == ["one_curves.png", "one_push_force_push_angle.png",
                       "one_push_force_push_phase.png"]
+
+
+def test_progress_line_has_counts_and_an_eta():
+    import io
+
+    from bid_wbc.sweep.progress import Progress
+
+    stream = io.StringIO()
+    bar = Progress(4, skipped=2, stream=stream)
+    bar.update("ok")
+    bar.update("fell")
+    lines = stream.getvalue().splitlines()
+    assert lines[0] == "sweep: 2 of 6 runs already done, 4 to run"
+    assert "2/4" in lines[-1] and "ok 1 fell 1 error 0" in lines[-1] and "ETA" in lines[-1]

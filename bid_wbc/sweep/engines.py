@@ -14,8 +14,11 @@ Failures become outcomes with status "error":
   a run stuck inside a C call) and replaces a worker that died (a crash, ``os._exit``, the OOM
   killer), recording its exit code;
 * under Dask a task whose worker died is an error once the scheduler gives it up
-  (``KilledWorker``; the local cluster of ``--dask-local`` allows no retry, a remote scheduler
-  its own ``distributed.scheduler.allowed-failures``, 3 by default).
+  (``KilledWorker``; the local cluster of ``--dask-local`` gives each worker one task at a
+  time and allows no retry, a remote scheduler uses its own
+  ``distributed.scheduler.allowed-failures``, 3 by default, and may also fail a task that
+  was only queued on the dying worker).  The Dask engine relies on the run's own budget
+  check: a run stuck inside one C call is not stopped.
 """
 from __future__ import annotations
 
@@ -208,8 +211,10 @@ class DaskEngine:
             except OSError as exc:
                 raise ConfigError("--scheduler", self.address,
                                   f"no Dask scheduler answers there ({exc})") from None
+        # one task at a time per worker (saturation 1.0), so that a worker's death fails only
+        # the task that killed it; that task is not retried on another worker
         with dask.config.set({"distributed.scheduler.allowed-failures": 0,
-                              "distributed.worker.daemon": False}):
+                              "distributed.scheduler.worker-saturation": 1.0}):
             cluster = LocalCluster(n_workers=self.local_workers, threads_per_worker=1,
                                    processes=True, host="127.0.0.1", dashboard_address=None,
                                    silence_logs=40)

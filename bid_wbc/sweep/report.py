@@ -187,6 +187,15 @@ def plot_curves(sweep: dict, names_axes: list[str], out: Path) -> Path:
     return save_figure(fig, out, f"{sweep['name']}_curves.png")
 
 
+def engine_text(engine: dict) -> str:
+    """``local pool, 2 workers`` / ``Dask, 2 local workers`` / ``Dask at tcp://...``."""
+    if engine.get("engine") == "local":
+        return f"local pool, {engine.get('workers')} worker(s)"
+    if "scheduler" in engine:
+        return f"Dask at {engine['scheduler']}"
+    return f"Dask, {engine.get('local_workers')} local worker(s)"
+
+
 def _fmt(value, spec: str) -> str:
     return "n/a" if value is None or (isinstance(value, float) and math.isnan(value)) \
         else format(value, spec)
@@ -211,8 +220,9 @@ def sweep_section(sweep: dict, img_dir: Path, docs_dir: Path) -> list[str]:
               + f"; push onset counted from touch-down {spec['run']['settle_steps']} of the "
               f"unperturbed run; leg-length limit "
               + (f"{spec['run']['max_leg_length']:g} m" if spec['run']['max_leg_length'] else "none")
-              + f". Engine {info['engine']}, {timing.get('wall_s', 0):.0f} s wall "
-              f"(last invocation, {info.get('ran', 0)} runs).", ""]
+              + f". Sweep file `{spec.get('source') or '?'}`; {engine_text(info['engine'])}, "
+              f"{timing.get('wall_s', 0):.0f} s wall for the {info.get('ran', 0)} runs of its "
+              "last invocation.", ""]
     lines += ["| controller | runs | ok | fell | error | survival rate (95 % CI) | "
               "median recovery steps | median worst TD error [m] | median peak leg force [N] |",
               "|---|---:|---:|---:|---:|---|---:|---:|---:|"]
