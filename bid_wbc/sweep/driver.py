@@ -100,6 +100,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, engine=None, *, controllers=None
     counts = {s: sum(1 for r in rows.values() if r["status"] == s) for s in ("ok", "fell", "error")}
     info = {
         "bid_wbc": __version__, "fingerprint": spec.fingerprint(), "spec": spec.to_dict(),
+        "controllers_run": list(controllers) if controllers else list(spec.controllers),
         "engine": engine.describe(), "finished_utc": datetime.now(timezone.utc).isoformat(
             timespec="seconds"), "host": platform.node(),
         "runs": len(tasks), "skipped": len(done), "ran": len(todo), "counts": counts,

@@ -86,7 +86,7 @@ def _edges(values: np.ndarray, name: str) -> tuple[np.ndarray, list[str]]:
     if len(distinct) <= GRID_LIMIT:
         mids = (distinct[1:] + distinct[:-1]) / 2
         edges = np.concatenate(([-np.inf], mids, [np.inf]))
-        return edges, [f"{v:g}" for v in distinct]
+        return edges, [_num(v) for v in distinct]
     lo, hi = float(values.min()), float(values.max())
     if name == "push_angle":
         lo, hi = 0.0, 360.0
@@ -95,8 +95,13 @@ def _edges(values: np.ndarray, name: str) -> tuple[np.ndarray, list[str]]:
     count = BINS.get(name, DEFAULT_BINS)
     edges = np.linspace(lo, hi, count + 1)
     edges[-1] = np.nextafter(edges[-1], np.inf)
-    labels = [f"{(a + b) / 2:.3g}" for a, b in zip(edges[:-1], edges[1:])]
+    labels = [_num((a + b) / 2) for a, b in zip(edges[:-1], edges[1:])]
     return edges, labels
+
+
+def _num(value: float) -> str:
+    """A tick label: whole numbers from 100 up, else 3 significant digits."""
+    return f"{value:.0f}" if abs(value) >= 100 else f"{value:.3g}"
 
 
 def _values(rows, name) -> np.ndarray:
@@ -178,7 +183,7 @@ def plot_curves(sweep: dict, names_axes: list[str], out: Path) -> Path:
             ok = np.array([row["status"] == "ok" for row in used])
             rate = [ok[idx == i].mean() if np.any(idx == i) else np.nan for i in range(len(labels))]
             ax.plot(range(len(labels)), rate, "o-")
-            ax.set_xticks(range(len(labels)), labels, rotation=90 if len(labels) > 8 else 0)
+            ax.set_xticks(range(len(labels)), labels, rotation=45 if len(labels) > 6 else 0)
             ax.set_ylim(-0.05, 1.05)
             ax.set_xlabel(_label(axis))
             ax.set_ylabel("survival rate")
@@ -255,6 +260,18 @@ def sweep_section(sweep: dict, img_dir: Path, docs_dir: Path) -> list[str]:
     return lines
 
 
+def sweep_command(sweep: dict) -> str:
+    """The ``bid-wbc sweep`` command that wrote a sweep folder (its file, its folder, the
+    controllers run when only some of the file's)."""
+    info = sweep["info"]
+    spec = info["spec"]
+    present = controllers_of(sweep["rows"])
+    labels = [Path(c).stem if c.endswith(".toml") else c for c in spec["controllers"]]
+    only = "" if set(labels) <= set(present) else \
+        "".join(f" --controller {name}" for name in present)
+    return f"bid-wbc sweep {spec.get('source') or 'SPEC.toml'} --out {sweep['path']}{only}"
+
+
 def write_report(sweep_dirs: list[str | Path], docs_dir: str | Path,
                  command: str | None = None) -> Path:
     """Write ``docs_dir/robustness.md`` and its figures; return the Markdown path."""
@@ -271,7 +288,9 @@ def write_report(sweep_dirs: list[str | Path], docs_dir: str | Path,
              "(survived runs that recovered). Worst TD error: the largest "
              "|CoM at touch-down - planned touch-down CoM| after the push.", ""]
     if command:
-        lines += ["Regenerate:", "", "```bash", command, "```", ""]
+        runs = [sweep_command(sweep) for sweep in sweeps]
+        lines += ["Regenerate (the sweeps, then this page):", "", "```bash", *runs, command,
+                  "```", ""]
     for sweep in sweeps:
         lines += sweep_section(sweep, img_dir, docs_dir)
     path = docs_dir / "robustness.md"
