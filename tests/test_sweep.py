@@ -84,6 +84,19 @@ def test_random_samples_are_seeded(tmp_path):
     assert all(0 <= float(r["push_angle"]) < 360 for r in rows.values())
 
 
+def test_a_running_dask_scheduler_gives_the_same_table(tmp_path):
+    from distributed import LocalCluster
+
+    spec = spec_of(RANDOM)
+    run_sweep(spec, tmp_path / "local", LocalEngine(2), progress=False)
+    with LocalCluster(n_workers=1, threads_per_worker=1, host="127.0.0.1",
+                      dashboard_address=None, silence_logs=40) as cluster:
+        run_sweep(spec, tmp_path / "dask", DaskEngine(address=cluster.scheduler_address),
+                  progress=False)
+    a, b = ((tmp_path / d / "results.csv").read_text() for d in ("local", "dask"))
+    assert a == b and len(a.splitlines()) == 13
+
+
 def test_a_killed_worker_and_a_hung_one_become_error_rows(tmp_path):
     data = {**SMALL, "run": {**SMALL["run"], "time_budget": 2.0},
             "axes": {"push_force": [50.0, CRASH_FORCE, 100.0, HANG_FORCE, 150.0]}}
