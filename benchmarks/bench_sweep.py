@@ -7,7 +7,10 @@ and a profile of one run.
 The sweep is the first ``--runs`` points of ``examples/sweeps/push_map.toml`` (3.4-3.9 s runs,
 some falling), written to a temporary folder.  The rate counts the seconds the robots were
 simulated (a fallen run counts until its fall) over the wall time of the whole sweep (worker
-start-up, reference runs and table writing included).
+start-up, reference runs and table writing included).  "workers busy" is the time the
+workers spent in runs over workers x wall time: near 100 % the pool keeps every worker fed, and
+a rate that does not double with 2 workers comes from runs slowed by a shared core (the mean
+wall time per run grows).
 """
 from __future__ import annotations
 
@@ -34,12 +37,15 @@ def throughput(engine, runs: int) -> dict:
         from bid_wbc.sweep.results import Appender, make_row  # noqa: F401  (same path as the CLI)
 
         started = time.perf_counter()
-        sim = 0.0
+        sim = busy = 0.0
         for _task, outcome in engine.map(tasks):
             sim += float(outcome.get("sim_time") or 0.0)
+            busy += float(outcome.get("wall_time") or 0.0)
         wall = time.perf_counter() - started
+    workers = getattr(engine, "workers", None) or getattr(engine, "local_workers", 1)
     return {"engine": engine.describe(), "runs": len(tasks), "wall_s": wall, "simulated_s": sim,
-            "robot_s_per_wall_s": sim / wall}
+            "robot_s_per_wall_s": sim / wall, "run_s_mean": busy / len(tasks),
+            "occupancy": busy / (workers * wall)}
 
 
 def profile_one() -> str:
@@ -80,7 +86,8 @@ def main() -> None:
         results.append(throughput(DaskEngine(local_workers=2), args.runs))
     for r in results:
         print(f"{json.dumps(r['engine']):>40}: {r['runs']} runs, {r['simulated_s']:.1f} robot-s "
-              f"in {r['wall_s']:.1f} s = {r['robot_s_per_wall_s']:.2f} robot-s per s")
+              f"in {r['wall_s']:.1f} s = {r['robot_s_per_wall_s']:.2f} robot-s per s; "
+              f"{r['run_s_mean']:.2f} s wall per run, workers busy {100 * r['occupancy']:.0f} %")
     print(f"2 workers / 1 worker: {results[1]['robot_s_per_wall_s'] / results[0]['robot_s_per_wall_s']:.2f}x")
     if args.profile:
         print(profile_one())
