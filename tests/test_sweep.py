@@ -180,7 +180,7 @@ def test_spec_errors_name_the_field(change, field):
     assert err.value.field == field
 
 
-def test_cli_sweep_and_report(tables, tmp_path, capsys):
+def test_cli_sweep_and_report(tables, tmp_path, capsys, monkeypatch):
     bad = tmp_path / "bad.toml"
     bad.write_text('[axes]\npush_angle = "north"\n')
     assert main(["sweep", str(bad), "--out", str(tmp_path / "x")]) == 2
@@ -199,6 +199,12 @@ def test_cli_sweep_and_report(tables, tmp_path, capsys):
     assert "--controller = 'raibert'" in capsys.readouterr().err
     assert main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "1",
                  "--dask-local", "1"]) == 2
+    capsys.readouterr()
+    monkeypatch.setattr("bid_wbc.sweep.engines.CONNECT_TIMEOUT", "1s")
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "nowhere"),
+                 "--scheduler", "tcp://127.0.0.1:9"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--scheduler" in err and not (tmp_path / "nowhere").exists()
     assert main(["sweep-report", str(tables["one"]), "--out", str(tmp_path / "docs")]) == 0
     text = (tmp_path / "docs" / "robustness.md").read_text()
     assert "| paper | 24 |" in text
@@ -219,3 +225,45 @@ def test_progress_line_has_counts_and_an_eta():
     lines = stream.getvalue().splitlines()
     assert lines[0] == "sweep: 2 of 6 runs already done, 4 to run"
     assert "2/4" in lines[-1] and "ok 1 fell 1 error 0" in lines[-1] and "ETA" in lines[-1]
+
+
+def test_shipped_sweep_files():
+    from pathlib import Path
+
+    from bid_wbc.sweep import load_sweep
+
+    folder = Path(__file__).resolve().parents[1] / "examples" / "sweeps"
+    push_map = load_sweep(folder / "push_map.toml")
+    assert len(push_map.tasks()) >= 24 and push_map.axis_names == ["push_force", "push_angle",
+                                                                    "push_phase"]
+    random = load_sweep(folder / "random_pushes.toml")
+    assert random.count >= 1000 and random.fixed["speed"] == 1.0
+    assert random.controllers == ("paper", "raibert")
+    assert {"push_force", "push_angle", "push_phase", "push_duration"} <= set(random.axis_names)
+    faults = load_sweep(folder / "faults.toml")
+    assert {"mass_error", "com_pos_noise", "delay_ticks", "floor_height"} <= set(faults.axis_names)
+
+
+def test_report_has_a_row_and_a_panel_per_controller(tmp_path):
+    from pathlib import Path
+
+    paper = Path(__file__).resolve().parents[1] / "controllers" / "paper.toml"
+    twin = tmp_path / "twin.toml"
+    twin.write_text(paper.read_text())
+    data = {**SMALL, "controller": ["paper", str(twin)],
+            "axes": {"push_force": [50.0, 5000.0], "push_angle": [90.0, 270.0]}}
+    run_sweep(spec_of(data), tmp_path / "two", LocalEngine(2), progress=False)
+    rows = rows_of(tmp_path / "two")
+    assert [r["run_id"] for r in rows][:2] == ["00000-paper", "00000-twin"]
+    assert [r["status"] for r in rows if r["controller"] == "paper"] == \
+        [r["status"] for r in rows if r["controller"] == "twin"]
+    # only one controller run, then the other one added by a rerun: the same table
+    run_sweep(spec_of(data), tmp_path / "split", LocalEngine(1), controllers=["paper"],
+              progress=False)
+    again = run_sweep(spec_of(data), tmp_path / "split", LocalEngine(1), progress=False)
+    assert again.info["skipped"] == 4 and again.info["ran"] == 4
+    assert (tmp_path / "split" / "results.csv").read_text() == \
+        (tmp_path / "two" / "results.csv").read_text()
+    write_report([tmp_path / "two"], tmp_path / "docs")
+    text = (tmp_path / "docs" / "robustness.md").read_text()
+    assert "| paper | 4 | 2 | 2 | 0 |" in text and "| twin | 4 | 2 | 2 | 0 |" in text

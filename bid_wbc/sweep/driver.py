@@ -69,6 +69,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, engine=None, *, controllers=None
         if unknown:
             raise ConfigError("--controller", unknown[0],
                               f"not in the sweep's controllers: {', '.join(spec.controllers)}")
+    engine.check()
     _check_out(out, spec)
     tasks = spec.tasks(tuple(controllers) if controllers else None, time_budget)
     planned = {t.run_id for t in tasks}

@@ -38,6 +38,8 @@ from .spec import RunTask
 RunFn = Callable[[RunTask], dict]
 HARD_KILL_FACTOR, HARD_KILL_GRACE = 1.2, 5.0
 """The local pool stops a worker silent for ``factor * budget + grace`` [s]."""
+CONNECT_TIMEOUT = "10s"
+"""How long the Dask engine tries to reach a scheduler."""
 MAX_STARTUP_DEATHS = 3
 """Workers that may die before their first task before the pool gives up (an environment in
 which this package cannot be imported would otherwise respawn them forever)."""
@@ -94,6 +96,9 @@ class LocalEngine:
 
     def describe(self) -> dict:
         return {"engine": "local", "workers": self.workers}
+
+    def check(self) -> None:
+        """Nothing to check before a local sweep."""
 
     def _start(self) -> _Slot:
         parent, child = self._ctx.Pipe()
@@ -201,13 +206,20 @@ class DaskEngine:
             info["local_workers"] = self.local_workers
         return info
 
+    def check(self) -> None:
+        """Fail (ConfigError naming ``--scheduler``) when no scheduler answers at the address;
+        called before anything is written."""
+        if self.address is not None:
+            client, _ = self._client()
+            client.close()
+
     def _client(self):
         import dask
         from distributed import Client, LocalCluster
 
         if self.address is not None:
             try:
-                return Client(self.address, timeout="10s"), None
+                return Client(self.address, timeout=CONNECT_TIMEOUT), None
             except OSError as exc:
                 raise ConfigError("--scheduler", self.address,
                                   f"no Dask scheduler answers there ({exc})") from None
