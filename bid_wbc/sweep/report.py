@@ -286,7 +286,10 @@ def write_report(sweep_dirs: list[str | Path], docs_dir: str | Path,
              "Recovery steps: touch-downs after the push onset that missed the template's "
              "touch-down target by 1 cm or more before every later one stayed within 1 cm "
              "(survived runs that recovered). Worst TD error: the largest "
-             "|CoM at touch-down - planned touch-down CoM| after the push.", ""]
+             "|CoM at touch-down - com_td_target| after the push, against each controller's "
+             "own target (BID: the touch-down its last stance planned; a baseline: what it "
+             "predicts), so it compares a controller with itself; survival rates compare "
+             "controllers.", ""]
     if command:
         runs = [sweep_command(sweep) for sweep in sweeps]
         lines += ["Regenerate (the sweeps, then this page):", "", "```bash", *runs, command,
