@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 import time
 import uuid
 from collections import deque
@@ -54,12 +55,14 @@ def default_workers() -> int:
 
 
 def _worker_main(conn) -> None:
-    """A pool worker: reports ready, then runs (function, task) messages until None."""
+    """A pool worker: reports ready, then runs (function, task) messages until None.  Ctrl-C is
+    the parent's to handle (it stops the workers), so a worker ignores SIGINT."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     conn.send(("ready", os.getpid()))
     while True:
         try:
             message = conn.recv()
-        except (EOFError, KeyboardInterrupt):
+        except EOFError:
             return
         if message is None:
             return
