@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 
+import numpy as np
 import pytest
 
 from bid_wbc.cli import main
@@ -131,14 +132,44 @@ def test_a_run_over_its_time_budget_is_an_error_row(tmp_path):
         assert row["status"] == "error" and row["reason"].startswith("time budget of 0.3 s")
 
 
-def test_faults_the_loop_rejects_are_error_rows(tmp_path):
-    data = {**SMALL, "axes": {"mass_error": [0.0, 10.0]}}
-    rows = run_sweep(spec_of(data), tmp_path, LocalEngine(1), progress=False).rows
+def test_fault_axes_reach_the_plant_and_refused_runs_are_error_rows(tmp_path):
+    """A mass-error axis changes the run (a 20 % heavier plant under the same planned forces
+    loads its leg differently); a run the loop refuses (the Raibert baseline with a floor
+    change, which it cannot model) is an error row with the refusal as its reason."""
+    data = {**SMALL, "axes": {"mass_error": [0.0, 20.0]}}
+    rows = run_sweep(spec_of(data), tmp_path / "mass", LocalEngine(1), progress=False).rows
     by_level = {r["mass_error"]: r for r in rows.values()}
     assert by_level["0"]["status"] == "ok"
-    # until the fault models land the loop refuses them; afterwards the run simply runs
-    assert by_level["10"]["status"] in ("ok", "fell") or \
-        "ConfigError: faults" in by_level["10"]["reason"]
+    assert by_level["20"]["status"] in ("ok", "fell")
+    assert float(by_level["20"]["peak_leg_force"]) != float(by_level["0"]["peak_leg_force"])
+    data = {**SMALL, "controller": "raibert", "fixed": {**SMALL["fixed"], "floor_step": 2},
+            "axes": {"floor_height": [0.0, 0.05]}}
+    rows = run_sweep(spec_of(data), tmp_path / "floor", LocalEngine(1), progress=False).rows
+    by_level = {r["floor_height"]: r for r in rows.values()}
+    assert by_level["0"]["status"] == "ok"
+    assert by_level["0.05"]["status"] == "error"
+    assert "faults.floor_height" in by_level["0.05"]["reason"]
+    assert "Raibert" in by_level["0.05"]["reason"]
+
+
+def test_speed_recovery_counts_two_stride_windows_off_the_command():
+    """The speed metric from a synthetic log built by hand: the CoM runs at the command's
+    1 m/s except in the first window (1.5 m/s), touch-downs every 0.4 s."""
+    from bid_wbc.sweep.metrics import recovery_steps, stride_speed_errors
+
+    dt, n = 0.01, 400
+    t = np.arange(n) * dt
+    speed = np.where(t < 0.8, 1.5, 1.0)
+    x = np.concatenate(([0.0], np.cumsum(speed[:-1] * dt)))
+    log = {"t": t, "com_pos": np.column_stack((np.zeros(n), x, np.ones(n))),
+           "stance_leg": np.where((np.round(t / dt).astype(int) % 40) < 15, 0, -1),
+           "t_stance": (np.round(t / dt).astype(int) % 40) * dt,
+           "joystick_yaw": np.full(n, np.pi / 2),  # heading +y: vx of the heading frame is +y
+           "cmd_vel": np.column_stack((np.ones(n), np.zeros(n)))}
+    errors = stride_speed_errors(log, 0.0)
+    assert len(errors) == 8
+    assert errors[0] == pytest.approx(0.5) and np.allclose(errors[2:], 0.0, atol=1e-9)
+    assert recovery_steps(errors, 0.1) == 2
 
 
 def test_a_rerun_resumes(tables, tmp_path):

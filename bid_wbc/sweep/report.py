@@ -10,7 +10,10 @@ For every sweep folder (``results.csv`` + ``sweep.json``):
   controller;
 * a table per controller: runs, ok / fell / error, survival rate (ok / (ok + fell)) with its
   95 % Wilson interval, the median recovery steps and worst touch-down error of the survived
-  runs, the median peak leg force.
+  runs, the share of runs that survived and got back to the joystick's speed (within 0.1 m/s
+  over two strides; the same measure for every controller, where each controller's
+  touch-down error is measured against its own target) and their median steps to it, the
+  median peak leg force.
 
 ``DOCS/robustness.md`` holds the tables and links the figures in ``DOCS/img/robustness/``.
 """
@@ -68,6 +71,8 @@ def summary_table(rows: list[dict]) -> list[dict]:
         error = sum(1 for r in mine if r["status"] == "error")
         n = len(ok) + fell
         rec = [r["recovery_steps"] for r in ok if r["recovery_steps"] is not None]
+        speed_rec = [r["speed_recovery_steps"] for r in ok
+                     if r.get("speed_recovery_steps") is not None]
         tde = [r["td_error_max"] for r in ok if r["td_error_max"] is not None]
         force = [r["peak_leg_force"] for r in mine if r["peak_leg_force"] is not None]
         out.append({"controller": name, "runs": len(mine), "ok": len(ok), "fell": fell,
@@ -75,6 +80,9 @@ def summary_table(rows: list[dict]) -> list[dict]:
                     "interval": wilson(len(ok), n),
                     "not_recovered": len(ok) - len(rec),
                     "median_recovery_steps": float(np.median(rec)) if rec else math.nan,
+                    "speed_recovered": len(speed_rec) / n if n else math.nan,
+                    "median_speed_recovery_steps": float(np.median(speed_rec)) if speed_rec
+                    else math.nan,
                     "median_td_error_max": float(np.median(tde)) if tde else math.nan,
                     "median_peak_leg_force": float(np.median(force)) if force else math.nan})
     return out
@@ -229,14 +237,17 @@ def sweep_section(sweep: dict, img_dir: Path, docs_dir: Path) -> list[str]:
               f"{timing.get('wall_s', 0):.0f} s wall for the {info.get('ran', 0)} runs of its "
               "last invocation.", ""]
     lines += ["| controller | runs | ok | fell | error | survival rate (95 % CI) | "
-              "median recovery steps | median worst TD error [m] | median peak leg force [N] |",
-              "|---|---:|---:|---:|---:|---|---:|---:|---:|"]
+              "median recovery steps | median worst TD error [m] | speed recovered | "
+              "median speed-recovery steps | median peak leg force [N] |",
+              "|---|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|"]
     for rec in summary_table(rows):
         lo, hi = rec["interval"]
         lines.append(f"| {rec['controller']} | {rec['runs']} | {rec['ok']} | {rec['fell']} | "
                      f"{rec['error']} | {_fmt(rec['survival'], '.1%')} ({_fmt(lo, '.1%')}-"
                      f"{_fmt(hi, '.1%')}) | {_fmt(rec['median_recovery_steps'], 'g')} | "
                      f"{_fmt(rec['median_td_error_max'], '.3f')} | "
+                     f"{_fmt(rec['speed_recovered'], '.1%')} | "
+                     f"{_fmt(rec['median_speed_recovery_steps'], 'g')} | "
                      f"{_fmt(rec['median_peak_leg_force'], '.0f')} |")
     errors = [r for r in rows if r["status"] == "error"]
     if errors:

@@ -5,7 +5,7 @@ Columns: ``run_id``, ``index`` (the point), ``controller``, the varied axes (can
 :data:`OUTCOME_COLUMNS`: ``status`` (ok / fell / error), ``reason``, ``fall_time`` [s],
 ``t_perturb`` [s], ``push_start`` / ``push_end`` [s], ``duration`` [s] (planned),
 ``sim_time`` [s] (simulated), the metrics of :mod:`bid_wbc.sweep.metrics`
-(``td_error_max`` [m], ``recovery_steps``, ``peak_leg_force`` [N], ``mean_speed`` [m/s],
+(``td_error_max`` [m], ``recovery_steps``, ``speed_recovery_steps``, ``peak_leg_force`` [N], ``mean_speed`` [m/s],
 ``touchdowns``).  Floats are written with 12 significant digits (``format(x, ".12g")``), an
 undefined value as an empty cell, so a table is the same text whatever engine produced it.
 Wall-clock times are not in the table (they go to ``sweep.json``).
@@ -21,7 +21,8 @@ from pathlib import Path
 from .spec import RunTask, SweepSpec
 
 OUTCOME_COLUMNS = ("status", "reason", "fall_time", "t_perturb", "push_start", "push_end",
-                   "duration", "sim_time", "td_error_max", "recovery_steps", "peak_leg_force",
+                   "duration", "sim_time", "td_error_max", "recovery_steps", "speed_recovery_steps",
+                   "peak_leg_force",
                    "mean_speed", "touchdowns")
 STATUSES = ("ok", "fell", "error")
 
