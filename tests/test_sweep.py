@@ -272,7 +272,11 @@ def test_shipped_sweep_files():
     assert random.controllers == ("paper", "raibert")
     assert {"push_force", "push_angle", "push_phase", "push_duration"} <= set(random.axis_names)
     faults = load_sweep(folder / "faults.toml")
-    assert {"mass_error", "com_pos_noise", "delay_ticks", "floor_height"} <= set(faults.axis_names)
+    assert {"mass_error", "com_pos_noise", "delay_ticks"} <= set(faults.axis_names)
+    floor = load_sweep(folder / "floor_change.toml")
+    assert floor.axis_names == ["speed", "floor_height"] or set(floor.axis_names) == {
+        "speed", "floor_height"}
+    assert floor.fixed["floor_step"] == 6
 
 
 def test_report_has_a_row_and_a_panel_per_controller(tmp_path):

@@ -228,7 +228,8 @@ def sweep_section(sweep: dict, img_dir: Path, docs_dir: Path) -> list[str]:
     timing = info.get("timing", {})
     lines += [f"{len(rows):,} runs: {how} over {', '.join(varied) or 'no axis'}; robot "
               f"`{spec['robot']}`, tracker `{spec['tracker']}`, fixed "
-              + (", ".join(f"{k} = {v:g} {AXES[k].unit}" for k, v in spec["fixed"].items())
+              + (", ".join(f"{k} = {v:g}" + (f" {AXES[k].unit}" if AXES[k].unit not in ("", "1")
+                                                else "") for k, v in spec["fixed"].items())
                  or "nothing")
               + f"; push onset counted from touch-down {spec['run']['settle_steps']} of the "
               f"unperturbed run; leg-length limit "
@@ -299,8 +300,15 @@ def write_report(sweep_dirs: list[str | Path], docs_dir: str | Path,
              "(survived runs that recovered). Worst TD error: the largest "
              "|CoM at touch-down - com_td_target| after the push, against each controller's "
              "own target (BID: the touch-down its last stance planned; a baseline: what it "
-             "predicts), so it compares a controller with itself; survival rates compare "
-             "controllers.", ""]
+             "predicts), so it compares a controller with itself. Speed recovered: runs that "
+             "survived and whose last two-stride windows all had the CoM's mean velocity within "
+             "0.1 m/s of the joystick's (share of the runs that ran), with the median steps "
+             "to get there. Read the two controllers' rates with what each regulates: BID "
+             "steers the CoM back onto the joystick's path (after a push it runs faster or "
+             "slower than the command until it is back on the path, which the speed measure "
+             "counts as not recovered), the Raibert baseline regulates the velocity only and "
+             "leaves the path; its leg is never longer than its rest length, so the "
+             "leg-length limit that ends many BID runs cannot end a Raibert run.", ""]
     if command:
         runs = [sweep_command(sweep) for sweep in sweeps]
         lines += ["Regenerate (the sweeps, then this page):", "", "```bash", *runs, command,
