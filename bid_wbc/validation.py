@@ -70,9 +70,8 @@ def check_faults(scenario, options, controller=None) -> None:
     if controller is not None and controller.kind != "bid" and (floor_fault or terrain):
         field, value = ("terrain", scenario.terrain.kind) if terrain \
             else ("faults.floor_height", faults.floor_height)
-        raise ConfigError(field, value, "the Raibert baseline runs on the flat floor only (no "
-                          "terrain, no floor change)", str(controller.path) if controller.path
-                          else None)
+        raise ConfigError(field, value, f"controller {controller.name!r} (the Raibert "
+                          "baseline) runs on the flat floor only (no terrain, no floor change)")
 
 
 def check_run_size(scenario, max_ticks: int) -> int:
