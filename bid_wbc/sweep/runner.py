@@ -15,8 +15,9 @@ after_push``; with no push ``t_TD(k) + after_push``).
 
 **Outcome.**  ``status`` is "ok" or "fell" (the loop's, with its reason and ``fall_time``, the
 end of the last tick), or "error" when the run could not be run or finished: a ConfigError (a
-fault model the loop does not implement yet, an unknown controller), any exception, the time
-budget exceeded, or (set by the engine) a worker that died.  The budget counts from the start
+run the loop refuses, such as the Raibert baseline with a floor change, or an unknown
+controller), any exception, the time budget exceeded, or (set by the engine) a worker that
+died.  The budget counts from the start
 of :func:`execute`: the run and, for the first run of a setting in a worker, its reference
 run.
 """
