@@ -51,12 +51,6 @@ class _Enough(Exception):
     """Stops a reference run once it has the touch-downs it needs."""
 
 
-def run_controller(name: str):
-    """What :func:`bid_wbc.run.simulate` gets as the controller of ``name`` (a shipped name or a
-    TOML path): the one place a sweep turns a controller name into a controller."""
-    return name
-
-
 def base_scenario(task: RunTask, duration: float, pushes: tuple = ()) -> Scenario:
     """The scenario of a run: the base scenario (or a constant joystick) with the run's speed,
     yaw rate, control period, length and extra pushes."""
@@ -101,7 +95,7 @@ def _reference(task: RunTask) -> tuple[float, float]:
     options = RunOptions(tracker=task.tracker, robot=task.robot,
                          max_leg_length=task.settings.max_leg_length)
     try:
-        result = simulate(run_controller(task.controller), scenario, options, on_tick=on_tick)
+        result = simulate(task.controller, scenario, options, on_tick=on_tick)
     except _Enough:
         return touchdowns[settle - 1], touchdowns[settle] - touchdowns[settle - 1]
     summary = result.summary
@@ -174,7 +168,7 @@ def _execute(task: RunTask, started: float) -> dict:
             raise BudgetExceeded(f"time budget of {budget:g} s exceeded after "
                                  f"{ticks[0]} ticks ({ticks[0] * scenario.dt:.2f} s simulated)")
 
-    result = simulate(run_controller(task.controller), scenario, options, on_tick=on_tick)
+    result = simulate(task.controller, scenario, options, on_tick=on_tick)
     summary = result.summary
     fell = summary["status"] == "fell"
     row.update(status=summary["status"], reason=summary["reason"], t_perturb=t_perturb,
