@@ -59,6 +59,14 @@ def wbc_settings(controller: ControllerConfig, strict: bool):
     return settings.with_strict(True) if strict else settings
 
 
+def controller_robot(robot, settings, controller: ControllerConfig):
+    """``robot`` with the posture of the controller's ``[wbc.posture]`` joint angles (itself
+    when the table is empty); a joint the robot lacks is a ConfigError naming
+    ``wbc.posture.<joint>``."""
+    return robot.with_posture(settings.posture, "wbc.posture",
+                              str(controller.path) if controller.path else None)
+
+
 def check_mass(controller: ControllerConfig, robot) -> None:
     """The template plans the CoM force for its mass: it must be the robot's."""
     params = controller.template
@@ -169,9 +177,11 @@ class MultibodyPipeline:
 
         check_mass(controller, robot)
         params = controller.template
+        settings = wbc_settings(controller, strict_qp)
+        # the controller's [wbc.posture] angles: the posture task's reference and the first pose
+        robot = controller_robot(robot, settings, controller)
         self.robot = robot
-        self.wbc = MultibodyController(robot, wbc_settings(controller, strict_qp),
-                                       params.gravity)
+        self.wbc = MultibodyController(robot, settings, params.gravity)
         q0 = robot.configuration_from_com(com_pos)
         v0 = robot.velocity_from_com(com_vel)
         self.plant = MujocoPlant(robot, dt, q0, v0, mass_scale=mass_scale, terrain=terrain)

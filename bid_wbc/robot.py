@@ -57,7 +57,7 @@ import os
 import sys
 import tempfile
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -217,6 +217,20 @@ class RobotModel:
     def neutral(self) -> np.ndarray:
         """Neutral configuration q0 (root at the world origin, identity orientation)."""
         return pin.neutral(self.model)
+
+    def with_posture(self, angles, prefix: str = "posture.joints",
+                     source: str | None = None) -> "RobotModel":
+        """A copy whose posture (the initial pose and the posture task's reference) has the
+        joint angles [rad] of ``angles`` ((joint, angle) pairs or a mapping) over this one's;
+        errors name ``<prefix>.<joint>`` (e.g. a controller's ``wbc.posture``)."""
+        if hasattr(angles, "items"):
+            angles = angles.items()
+        angles = tuple(angles)
+        if not angles:
+            return self
+        q = _set_angles(self.model, self.actuated_joints, self.posture.copy(), angles, prefix,
+                        source)
+        return replace(self, posture=q)
 
     # --------------------------------------------------------- point-mass state <-> (q, v)
     def configuration_from_com(self, com_pos: np.ndarray) -> np.ndarray:
@@ -791,9 +805,16 @@ def _listed_points(model: pin.Model, value: object, foot_frame: pin.Frame, field
 def _posture(model: pin.Model, actuated: tuple[str, ...], table: dict, source: str) -> np.ndarray:
     check_keys(table, {"joints"}, "posture", source)
     joints = take_table(table, "joints", source, required=False)
-    q = pin.neutral(model)
-    for joint, value in joints.items():
-        field_name = f"posture.joints.{joint}"
+    return _set_angles(model, actuated, pin.neutral(model), joints.items(), "posture.joints",
+                       source)
+
+
+def _set_angles(model: pin.Model, actuated: tuple[str, ...], q: np.ndarray, angles,
+                prefix: str, source: str | None) -> np.ndarray:
+    """``q`` with each (joint, angle [rad]) of ``angles`` set; each joint must be an actuated
+    one-DOF joint and its angle within the URDF's limits (errors name ``<prefix>.<joint>``)."""
+    for joint, value in angles:
+        field_name = f"{prefix}.{joint}"
         if joint not in actuated:
             raise ConfigError(field_name, value,
                               f"unknown actuated joint; joints: {', '.join(actuated) or 'none'}",

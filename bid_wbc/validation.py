@@ -96,9 +96,9 @@ def check_robot_runs(options, controller=None) -> None:
     """The robot of ``options`` must be one the loop simulates: massless legs on a translation
     root (the point mass) or ``rigid_foot`` feet on a free-flyer root (MuJoCo; not with the
     Raibert baseline, which runs on the point mass only).  With the QP
-    (and a ``controller``), its ``[wbc]`` table must be valid and its template mass the
-    robot's."""
-    from .pipeline import check_mass, wbc_settings
+    (and a ``controller``), its ``[wbc]`` table must be valid (``[wbc.posture]``: joints of
+    the robot, angles within their limits) and its template mass the robot's."""
+    from .pipeline import check_mass, controller_robot, wbc_settings
     from .robot import load_robot
 
     default = "point_mass_biped"
@@ -120,7 +120,7 @@ def check_robot_runs(options, controller=None) -> None:
                           f"the Raibert baseline runs on the point mass (massless legs) only, not "
                           f"on robot {robot.name!r}", str(controller.path) if controller.path else None)
     if controller is not None and options.tracker == "qp":
-        wbc_settings(controller, options.strict_qp)
+        controller_robot(robot, wbc_settings(controller, options.strict_qp), controller)
         check_mass(controller, robot)
 
 

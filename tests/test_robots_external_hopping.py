@@ -1,7 +1,6 @@
 """Two-foot hopping in place with robots nobody here built (example-robot-data's G1 and Bolt):
 controllers/g1.toml and controllers/bolt.toml on MuJoCo, measured from the log's raw fields
-(tests/mb_measure.py).  Not asserted, because not reached yet (see docs/robots.md): the G1's
-apex within 1 cm of the design (16-20 mm low)."""
+(tests/mb_measure.py)."""
 from __future__ import annotations
 
 import functools
@@ -37,12 +36,15 @@ def test_g1_hops_ten_times_within_its_limits():
     check_torques(log, "g1")
     assert max(mm.slips(log)) < 5e-3
     assert mm.tilt_deg(log).max() < 5.0
+    heights = mm.apexes(log)
+    design = 0.70  # controllers/g1.toml: z_floor + apex_height [m]
+    assert np.all(np.abs(heights[2:] - design) < 0.01), heights  # from the 3rd hop
     robot = load_robot("g1")
     upper = [i for i, name in enumerate(robot.actuated_joints) if name.startswith(
         tuple(f"{side}{part}" for side in ("", "left_", "right_") for part in UPPER_BODY))]
     assert len(upper) == 17
     deviation = np.abs(log["q"][:, 7:] - robot.posture[7:])[:, upper].max()
-    assert deviation < 0.3  # the posture task holds the arms and waist (measured 0.23 rad)
+    assert deviation < 0.3  # the posture task holds the arms and waist (measured 0.24 rad)
 
 
 def test_bolt_hops_ten_times_without_falling_within_its_limits():

@@ -107,6 +107,17 @@ def _root_body_frame(robot: RobotModel) -> str:
     raise BidError(f"robot {robot.name!r}: no body frame on the root joint")
 
 
+def _leg_rows(model: pin.Model, robot: RobotModel) -> tuple[int, ...]:
+    """Indices among the actuated joints of the leg joints: those between the root joint and a
+    foot frame (each 1-DOF joint one row)."""
+    rows: set[int] = set()
+    for frame in robot.foot_frames:
+        for joint in model.supports[model.frames[model.getFrameId(frame)].parentJoint]:
+            if joint > 1 and model.joints[joint].nv == 1:  # not the universe, not the root
+                rows.add(model.joints[joint].idx_v - robot.root_nv)
+    return tuple(sorted(rows))
+
+
 def _yaw_rotation(yaw: float) -> np.ndarray:
     c, s = math.cos(yaw), math.sin(yaw)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -165,7 +176,7 @@ class MultibodyController:
         for task in self.swing_orientation:
             task.yaw_weight = s.swing_yaw_weight
         self.posture = PostureTask(robot.posture, robot.root_nv, s.w_posture, s.posture_kp,
-                                   s.posture_kd)
+                                   s.posture_kd, leg_rows=_leg_rows(self.model, robot))
         self.regularisation = RegularisationTask(s.reg_acceleration, s.reg_force, s.reg_torque)
         self.solver = QpSolver(s.eps_abs, s.max_iter, s.time_limit)
         self._builders: dict[tuple, QpBuilder] = {}
@@ -268,6 +279,7 @@ class MultibodyController:
                 flat.set_reference(swing_rotation, yaw_rate)
                 tasks.append(flat)
         self.posture.weight = s.weight("w_posture", phase)
+        self.posture.leg_weight = s.weight("posture_leg_weight", phase)
         if self.posture.weight > 0:
             tasks.append(self.posture)
         key = tuple(c.name for c in contacts)

@@ -36,8 +36,12 @@ robots.  Every key is optional; unknown keys and out-of-range values raise
     torso_yaw_kd = 30.0          # [1/s]
     angular_momentum_yaw_weight = 1.0  # ... of the angular-momentum task's yaw row
     swing_yaw_weight = 1.0       # ... of the swing foot orientation's yaw row
+    posture_leg_weight = 1.0     # ... of the posture rows of the leg joints (root to a foot)
     # Per-phase weights: tables [wbc.stance] and [wbc.flight] override any weight (w_*, *_yaw_weight)
     # in that phase, e.g.  [wbc.flight]  w_torso = 0.01
+    # The posture: a table [wbc.posture] of joint angles [rad] overrides the robot.toml's
+    # [posture.joints] for this controller (the posture task's reference and the initial pose),
+    # e.g.  [wbc.posture]  left_knee_joint = 0.3
 """
 from __future__ import annotations
 
@@ -51,7 +55,8 @@ MAX_ITER_LIMIT = 100_000
 """Largest ``max_iter`` accepted (a tick of the point mass then takes at most ~0.1 s)."""
 
 WEIGHTS = ("w_momentum", "w_angular_momentum", "w_swing_foot", "w_posture", "w_torso",
-           "torso_yaw_weight", "angular_momentum_yaw_weight", "swing_yaw_weight")
+           "torso_yaw_weight", "angular_momentum_yaw_weight", "swing_yaw_weight",
+           "posture_leg_weight")
 """Task weights (and the yaw rows' relative weights) that ``[wbc.stance]`` / ``[wbc.flight]``
 may override."""
 _NON_NEGATIVE = ("w_angular_momentum", "w_swing_foot", "w_posture", "reg_acceleration",
@@ -59,7 +64,7 @@ _NON_NEGATIVE = ("w_angular_momentum", "w_swing_foot", "w_posture", "reg_acceler
                  "w_torso", "torso_kp", "torso_kd", "angular_momentum_kp",
                  "angular_momentum_kd", "contact_damping", "contact_ramp_time",
                  "torso_yaw_weight", "angular_momentum_yaw_weight", "swing_yaw_weight",
-                 "torso_yaw_kp", "torso_yaw_kd")
+                 "torso_yaw_kp", "torso_yaw_kd", "posture_leg_weight")
 
 
 @dataclass(frozen=True)
@@ -100,8 +105,10 @@ class WbcSettings:
     torso_yaw_kd: float = 30.0   # [1/s]
     angular_momentum_yaw_weight: float = 1.0
     swing_yaw_weight: float = 1.0
+    posture_leg_weight: float = 1.0  # relative weight of the leg joints' posture rows
     stance: tuple[tuple[str, float], ...] = ()  # per-phase weight overrides ((name, value), ...)
     flight: tuple[tuple[str, float], ...] = ()
+    posture: tuple[tuple[str, float], ...] = ()  # joint angles over robot.toml's [rad]
 
     def __post_init__(self) -> None:
         for name in _NON_NEGATIVE:
@@ -113,6 +120,10 @@ class WbcSettings:
                                       f"unknown weight; weights: {', '.join(WEIGHTS)}")
                 finite_float(value, f"wbc.{phase}.{name}", minimum=0.0,
                              strict_min=name == "w_momentum")
+        for joint, value in self.posture:
+            if not isinstance(joint, str):
+                raise ConfigError("wbc.posture", joint, "joint names must be strings")
+            finite_float(value, f"wbc.posture.{joint}")
         finite_float(self.w_momentum, "wbc.w_momentum", minimum=0.0, strict_min=True)
         finite_float(self.eps_abs, "wbc.eps_abs", minimum=0.0, maximum=1e-2, strict_min=True)
         _check_max_iter(self.max_iter)
@@ -151,7 +162,13 @@ class WbcSettings:
             phases[phase] = tuple((name, number(sub, name, f"wbc.{phase}", source, minimum=0.0,
                                                 strict_min=name == "w_momentum"))
                                   for name in sorted(sub))
-        names -= {"stance", "flight"}
+        posture = table.pop("posture", {})
+        if not isinstance(posture, dict):
+            raise ConfigError("wbc.posture", posture, "must be a table of joint angles [rad]",
+                              source)
+        phases["posture"] = tuple((joint, number(posture, joint, "wbc.posture", source))
+                                  for joint in sorted(posture))
+        names -= {"stance", "flight", "posture"}
         values: dict = {}
         defaults = cls()
         for name in names:

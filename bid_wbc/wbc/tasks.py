@@ -182,24 +182,39 @@ class FrameOrientationTask(Task):
 
 
 class PostureTask(Task):
-    """Actuated joint accelerations follow a PD towards a reference posture [rad/s^2]."""
+    """Actuated joint accelerations follow a PD towards a reference posture [rad/s^2].
+
+    ``leg_rows`` (indices among the actuated joints) are the rows of the leg joints; their
+    weight relative to the others is ``leg_weight`` (default 1).  With the feet on the ground
+    the leg joints are fixed by the pelvis pose, so their posture rows act as a spring-damper
+    on the pelvis (and the CoM): a lighter leg weight in stance lets the CoM follow the
+    momentum task more closely, at the cost of the attitude those rows also hold.
+    """
 
     vdot_only = True
     name = "posture"
 
-    def __init__(self, q_ref: np.ndarray, root_nv: int, weight: float, kp: float, kd: float):
+    def __init__(self, q_ref: np.ndarray, root_nv: int, weight: float, kp: float, kd: float,
+                 leg_rows: tuple[int, ...] = ()):
         super().__init__(weight)
         self.q_ref = np.array(q_ref, dtype=float)
         self.root_nv = int(root_nv)
         self.kp = float(kp)
         self.kd = float(kd)
+        self.leg_rows = np.array(leg_rows, dtype=int)
+        self.leg_weight = 1.0
 
     def compute(self, state, layout):
         nv, root = layout.nv, self.root_nv
         A = np.zeros((nv - root, layout.n))
         A[:, root:nv] = np.eye(nv - root)
         error = pin.difference(state.model, state.q, self.q_ref)[root:]
-        return A, self.kp * error - self.kd * state.v[root:]
+        b = self.kp * error - self.kd * state.v[root:]
+        if self.leg_weight != 1.0 and self.leg_rows.size:  # the leg rows weighted apart
+            root_weight = np.sqrt(self.leg_weight)
+            A[self.leg_rows] *= root_weight
+            b[self.leg_rows] *= root_weight
+        return A, b
 
 
 class RegularisationTask(Task):
