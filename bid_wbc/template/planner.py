@@ -40,6 +40,11 @@ from .steering import LEFT, RIGHT, Joystick
 from .swing import swing_state
 
 
+_KEPT_PLANS = 8
+"""Most stance plans :meth:`BidPlanner._plan_flat` keeps (the previews of one stance tick are
+two)."""
+
+
 class TemplateOutput(NamedTuple):
     """What the template commands for the tick [t, t + dt].
 
@@ -110,6 +115,7 @@ class BidPlanner:
         self.terrain = terrain
         self._first_ground: float | None = None  # terrain: ground under the next foot [m]
         self._td_height = -np.inf  # terrain: CoM height of the predicted touch-down [m]
+        self._plans: dict[tuple, StancePlan] = {}  # flat-floor plans kept, see _plan_flat
 
     def _foot_offset(self, leg: int) -> np.ndarray:
         """Two-foot gait: offset of the foot of ``leg`` from the stance point, along the
@@ -139,11 +145,32 @@ class BidPlanner:
               t_now: float, z_ground: float | None = None, z_next: float | None = None,
               foot: np.ndarray | None = None, prefer: bool = False) -> StancePlan:
         if self.terrain is None:
-            return plan_stance(self.params, self.nodes, leg, t_start, pos, vel,
-                               self._target(t_now))
+            return self._plan_flat(leg, t_start, pos, vel, t_now)
         return plan_on_terrain(self.params, self.nodes, self.terrain, leg, t_start, pos, vel,
                                self._target(t_now), z_ground, z_next, foot,
                                float(np.hypot(*self.joystick.vel)), prefer)
+
+    def _plan_flat(self, leg: int, t_start: float, pos: np.ndarray, vel: np.ndarray,
+                   t_now: float) -> StancePlan:
+        """:func:`plan_stance` on the flat floor, reusing an earlier plan of the same inputs.
+
+        ``plan_stance`` is a pure function of ``(leg, t_start, pos, vel)`` and of the one
+        target it asks ``target_fn`` for, at the plan's next touch-down: a kept plan of the
+        same ``(leg, t_start [s], pos [m], vel [m/s])`` to the bit is returned when that target
+        is still the same to the bit.  The stance previews hit (the same two plans every
+        stance tick while the joystick's targets hold still); a flight replan never does.
+        """
+        target_fn = self._target(t_now)
+        key = (leg, t_start, pos.tobytes(), vel.tobytes())
+        plan = self._plans.get(key)
+        if plan is not None and (target_fn(plan.t_next_touchdown, other_leg(leg)).tobytes()
+                                 == plan.target_next.tobytes()):
+            return plan
+        plan = plan_stance(self.params, self.nodes, leg, t_start, pos, vel, target_fn)
+        if len(self._plans) >= _KEPT_PLANS:
+            self._plans.clear()
+        self._plans[key] = plan
+        return plan
 
     def _next_after(self, plan: StancePlan, t_now: float) -> StancePlan:
         pos, vel = plan.next_touchdown_state(self.params.gravity)

@@ -264,16 +264,9 @@ class FootContact(Contact):
     def compute(self, state, layout):
         if self._jacobian is None or self._jacobian.shape[1] != layout.nv:
             self._jacobian = np.zeros((3 * self.n_points, layout.nv))
+            self._products = np.zeros((2, self.n_points, layout.nv))  # scratch of _point_rows
         if self.offsets is not None:
-            jacobian6 = state.frame_jacobian6(self.frame)
-            arms = self.offsets @ state.frame_rotation(self.frame).T  # (k, 3) world
-            rx, ry, rz = arms[:, 0:1], arms[:, 1:2], arms[:, 2:3]
-            wx, wy, wz = jacobian6[3], jacobian6[4], jacobian6[5]
-            points = self._jacobian.reshape(self.n_points, 3, layout.nv)
-            # J_i = J_lin - r_i x J_ang, column by column
-            points[:, 0] = jacobian6[0] - (ry * wz - rz * wy)
-            points[:, 1] = jacobian6[1] - (rz * wx - rx * wz)
-            points[:, 2] = jacobian6[2] - (rx * wy - ry * wx)
+            self._point_jacobians(state, layout.nv)
         else:
             for i, point in enumerate(self.points):
                 self._jacobian[3 * i:3 * i + 3] = state.frame_jacobian(point)
@@ -288,3 +281,23 @@ class FootContact(Contact):
         return ContactRows(self._jacobian, eq_vdot, self._eq_force, self._eq_rhs,
                            layout.accel_scale, self._in_force, self._in_lower, self._in_upper,
                            self._groups)
+
+    def _point_jacobians(self, state: WbcState, nv: int) -> None:
+        """The points' (3, nv) Jacobians from the frame's 6D one: ``J_i = J_lin - r_i x J_ang``
+        with the arms ``r_i`` (k, 3) in the world frame [m], row by row into ``_jacobian``."""
+        jacobian6 = state.frame_jacobian6(self.frame)
+        arms = self.offsets @ state.frame_rotation(self.frame).T  # (k, 3) world
+        rx, ry, rz = arms[:, 0:1], arms[:, 1:2], arms[:, 2:3]
+        wx, wy, wz = jacobian6[3], jacobian6[4], jacobian6[5]
+        points = self._jacobian.reshape(self.n_points, 3, nv)
+        self._cross_row(points[:, 0], jacobian6[0], ry, wz, rz, wy)
+        self._cross_row(points[:, 1], jacobian6[1], rz, wx, rx, wz)
+        self._cross_row(points[:, 2], jacobian6[2], rx, wy, ry, wx)
+
+    def _cross_row(self, out, linear, r1, w1, r2, w2) -> None:
+        """``out = linear - (r1 * w1 - r2 * w2)`` (k, nv), in the scratch buffers."""
+        first, second = self._products
+        np.multiply(r1, w1, out=first)
+        np.multiply(r2, w2, out=second)
+        np.subtract(first, second, out=first)
+        np.subtract(linear, first, out=out)

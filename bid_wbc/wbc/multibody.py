@@ -42,7 +42,7 @@ from .contacts import FootContact
 from .controller import QpStatus
 from .layout import VariableLayout
 from .qp import NoSolutionFound, QpBuilder, QpProblem
-from .settings import WbcSettings
+from .settings import WEIGHTS, WbcSettings
 from .solver import QpSolver
 from .state import WbcState
 from .tasks import (AngularMomentumTask, FrameOrientationTask, FramePositionTask,
@@ -180,6 +180,8 @@ class MultibodyController:
         self.regularisation = RegularisationTask(s.reg_acceleration, s.reg_force, s.reg_torque)
         self.solver = QpSolver(s.eps_abs, s.max_iter, s.time_limit)
         self._builders: dict[tuple, QpBuilder] = {}
+        self._weights: tuple = (None, {})  # (settings, {phase: {weight: value}}), see _phase_weights
+        self._rotations: dict[str, tuple[str, np.ndarray]] = {}  # see _heading_rotation
         self._last_tau = np.zeros(robot.n_actuated)
         self.last_problem: QpProblem | None = None
 
@@ -219,9 +221,29 @@ class MultibodyController:
                                QpStatus.FALLBACK, out.iterations, frozenset())
 
     # ------------------------------------------------------------------ internals
+    def _phase_weights(self, phase: str) -> dict[str, float]:
+        """Every weight of :data:`~bid_wbc.wbc.settings.WEIGHTS` in ``phase`` ("stance" or
+        "flight", :meth:`WbcSettings.weight`), looked up once per settings object."""
+        settings, table = self._weights
+        if settings is not self.settings:
+            table = {name: {key: self.settings.weight(key, name) for key in WEIGHTS}
+                     for name in ("stance", "flight")}
+            self._weights = (self.settings, table)
+        return table[phase]
+
+    def _heading_rotation(self, which: str, yaw: float) -> np.ndarray:
+        """The yaw rotation (3, 3) of ``yaw`` [rad], kept while the yaw of ``which`` ("heading"
+        or "swing") does not change to the bit (the callers only read it)."""
+        key = float(yaw).hex()  # tells -0.0 from 0.0, as the rotation's zeros do
+        last = self._rotations.get(which)
+        if last is None or last[0] != key:
+            last = self._rotations[which] = (key, _yaw_rotation(yaw))
+        return last[1]
+
     def _prepare(self, command: FootCommand):
         s, state = self.settings, self.state
         phase = "stance" if command.stance_legs else "flight"
+        weight = self._phase_weights(phase)
         f_com_des = np.asarray(command.f_com_des, dtype=float)
         if f_com_des.shape != (3,) or not math.isfinite(f_com_des @ f_com_des):
             raise BidError(f"f_com_des = {command.f_com_des!r}: must be 3 finite numbers")
@@ -232,24 +254,24 @@ class MultibodyController:
                 (command.contact_age[leg] + 1e-12) / s.contact_ramp_time
             foot.set_ramp(ramp)
             contacts.append(foot)
-        heading = _yaw_rotation(command.heading)
+        heading = self._heading_rotation("heading", command.heading)
         swing_rotation = heading if command.swing_heading is None else \
-            _yaw_rotation(command.swing_heading)
+            self._heading_rotation("swing", command.swing_heading)
         yaw_rate = np.array([0.0, 0.0, command.yaw_rate])
         tasks: list[Task] = [self.regularisation]
         torso = self.torso
-        torso.weight = s.weight("w_torso", phase)
-        torso.yaw_weight = s.weight("torso_yaw_weight", phase)
-        self.angular.yaw_weight = s.weight("angular_momentum_yaw_weight", phase)
+        torso.weight = weight["w_torso"]
+        torso.yaw_weight = weight["torso_yaw_weight"]
+        self.angular.yaw_weight = weight["angular_momentum_yaw_weight"]
         torso.set_reference(heading, yaw_rate)
         if torso.weight > 0:
             tasks.append(torso)
         if contacts:
-            self.momentum.weight = s.weight("w_momentum", phase)
+            self.momentum.weight = weight["w_momentum"]
             self.momentum.set_target(f_com_des)
             tasks.append(self.momentum)
         angular = self.angular
-        angular.weight = s.weight("w_angular_momentum", phase)
+        angular.weight = weight["w_angular_momentum"]
         if angular.weight > 0:
             if contacts and (s.angular_momentum_kp or s.angular_momentum_kd):
                 rotation = state.frame_rotation(self.torso_frame)
@@ -264,7 +286,7 @@ class MultibodyController:
             else:
                 angular.target[:] = 0.0
             tasks.append(angular)
-        w_swing = s.weight("w_swing_foot", phase)
+        w_swing = weight["w_swing_foot"]
         for leg, reference in command.swing.items():
             if leg in command.stance_legs or w_swing <= 0:
                 continue
@@ -275,11 +297,11 @@ class MultibodyController:
             if self.swing_orientation:
                 flat = self.swing_orientation[leg]
                 flat.weight = w_swing
-                flat.yaw_weight = s.weight("swing_yaw_weight", phase)
+                flat.yaw_weight = weight["swing_yaw_weight"]
                 flat.set_reference(swing_rotation, yaw_rate)
                 tasks.append(flat)
-        self.posture.weight = s.weight("w_posture", phase)
-        self.posture.leg_weight = s.weight("posture_leg_weight", phase)
+        self.posture.weight = weight["w_posture"]
+        self.posture.leg_weight = weight["posture_leg_weight"]
         if self.posture.weight > 0:
             tasks.append(self.posture)
         key = tuple(c.name for c in contacts)

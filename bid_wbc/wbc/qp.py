@@ -136,16 +136,37 @@ class QpBuilder:
         self._built = False  # constant inequality rows of contacts are written once
         self._H_const = np.zeros((n, n))
         self._g_const = np.zeros(n)
+        self._stacked_A = np.zeros((0, nv))  # rows of the vdot_only tasks (see _build_cost)
+        self._stacked_b = np.zeros(0)
+        # the limited joints' rows of the dynamics: a slice when they are contiguous (all
+        # joints limited), which reads them without a copy
+        limited_rows = root_nv + self.limited
+        if len(limited_rows) and np.array_equal(
+                limited_rows, np.arange(limited_rows[0], limited_rows[0] + len(limited_rows))):
+            self._limited_rows = slice(int(limited_rows[0]), int(limited_rows[-1]) + 1)
+        self._neg_limits = -self._limits
+        self._limit_margin = np.zeros(len(self._limits))
         self.problem = QpProblem(self.H, self.g, self.A, self.b, self.C, self.l, self.u, layout,
                                  self.eq_labels, self.in_groups)
 
     def build(self, state: WbcState, tasks: Sequence[Task],
               contacts: Sequence[Contact]) -> QpProblem:
         """Fill the buffers for this tick from ``state`` (already updated) and return the problem."""
+        self._build_cost(state, tasks)
+        self._build_constraints(state, contacts)
+        self._nonlinear = state.nonlinear
+        self._built = True
+        return self.problem
+
+    def _build_cost(self, state: WbcState, tasks: Sequence[Task]) -> None:
+        """``H``, ``g``: the constant tasks' cached sum plus the other tasks of this tick.
+
+        The ``vdot_only`` tasks write their rows, scaled by ``sqrt(weight) / unit`` (and the
+        acceleration scale), into one stacked buffer (:meth:`Task.fill_vdot`), whose Gram
+        matrix is one product."""
         layout = self.layout
-        nv, force_scale = layout.nv, layout.force_scale
-        # ---- cost: constant tasks cached once, the others each tick
-        key = tuple((id(t), t.weight) for t in tasks if t.constant)
+        nv = layout.nv
+        key = tuple([(id(t), t.weight) for t in tasks if t.constant])
         if key != self._constant_key:
             self._H_const[:] = 0.0
             self._g_const[:] = 0.0
@@ -155,56 +176,82 @@ class QpBuilder:
             self._constant_key = key
         self.H[:] = self._H_const
         self.g[:] = self._g_const
-        stacked_A, stacked_b = [], []
+        rows = 0
         for task in tasks:
             if task.constant or task.weight <= 0.0:
                 continue
-            if task.vdot_only:  # most tasks act on v_dot alone: stack them, one product below
-                A, b = task.compute(state, layout)
-                unit = task.unit(layout)
-                root = math.sqrt(task.weight) / unit
-                stacked_A.append(A[:, :nv] * (root * layout.accel_scale))
-                stacked_b.append(b * root)
+            if task.vdot_only:
+                k = task.n_rows(layout)
+                A_rows, b_rows = self._stack_rows(rows, k)
+                task.fill_vdot(state, layout, A_rows, b_rows)
+                root = math.sqrt(task.weight) / task.unit(layout)
+                np.multiply(A_rows, root * layout.accel_scale, out=A_rows)
+                np.multiply(b_rows, root, out=b_rows)
+                rows += k
             else:
                 self._add_task(task, state, self.H, self.g)
-        if stacked_A:
-            A_v = np.vstack(stacked_A)
+        if rows:
+            A_v, b_v = self._stacked_A[:rows], self._stacked_b[:rows]
             self.H[:nv, :nv] += A_v.T @ A_v
-            self.g[:nv] -= A_v.T @ np.concatenate(stacked_b)
+            self.g[:nv] -= A_v.T @ b_v
+
+    def _stack_rows(self, start: int, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Rows ``start:start + k`` of the stacked task buffers (grown when needed)."""
+        end = start + k
+        if end > len(self._stacked_b):
+            A = np.zeros((max(end, 2 * len(self._stacked_b)), self.layout.nv))
+            b = np.zeros(len(A))
+            A[:start] = self._stacked_A[:start]
+            b[:start] = self._stacked_b[:start]
+            self._stacked_A, self._stacked_b = A, b
+        return self._stacked_A[start:end], self._stacked_b[start:end]
+
+    def _build_constraints(self, state: WbcState, contacts: Sequence[Contact]) -> None:
+        """Dynamics, contact and torque-limit rows of ``A, b`` and ``C, l, u``."""
+        layout = self.layout
+        nv, force_scale = layout.nv, layout.force_scale
         # ---- dynamics rows: (M v_dot - sum J^T f - S^T tau) / F = -h / F
         n_dyn = self.n_dyn
         dynamics = self.dynamics
         dynamics[:, :nv] = state.mass_matrix
+        A, b, C, l, u = self.A, self.b, self.C, self.l, self.u
         eq_row, in_row = n_dyn, 0
+        inv_force = 1.0 / force_scale
         for index, contact in enumerate(contacts):
             rows = contact.compute(state, layout)
             cols = layout.force(index)
-            dynamics[:, cols] = -rows.jacobian.T
+            np.negative(rows.jacobian.T, out=dynamics[:, cols])
             k = len(rows.eq_rhs)
-            self.A[eq_row:eq_row + k, :nv] = rows.eq_vdot * (layout.accel_scale / rows.eq_unit)
-            self.A[eq_row:eq_row + k, cols] = rows.eq_force * (force_scale / rows.eq_unit)
-            self.b[eq_row:eq_row + k] = rows.eq_rhs * (1.0 / rows.eq_unit)
+            eq = slice(eq_row, eq_row + k)
+            np.multiply(rows.eq_vdot, layout.accel_scale / rows.eq_unit, out=A[eq, :nv])
+            np.multiply(rows.eq_force, force_scale / rows.eq_unit, out=A[eq, cols])
+            np.multiply(rows.eq_rhs, 1.0 / rows.eq_unit, out=b[eq])
             eq_row += k
             m = len(rows.in_lower)
+            ineq = slice(in_row, in_row + m)
             if not (contact.constant_inequalities and self._built):
-                self.C[in_row:in_row + m, cols] = rows.in_force
-            self.l[in_row:in_row + m] = rows.in_lower * (1.0 / force_scale)
-            self.u[in_row:in_row + m] = rows.in_upper * (1.0 / force_scale)
+                C[ineq, cols] = rows.in_force
+            np.multiply(rows.in_lower, inv_force, out=l[ineq])
+            np.multiply(rows.in_upper, inv_force, out=u[ineq])
             in_row += m
         nf = self._nf
-        np.multiply(dynamics[:n_dyn], self._dynamics_scale, out=self.A[:n_dyn, :nf])
-        self.b[:n_dyn] = state.nonlinear[:n_dyn] * (-1.0 / force_scale)
+        np.multiply(dynamics[:n_dyn], self._dynamics_scale, out=A[:n_dyn, :nf])
+        np.multiply(state.nonlinear[:n_dyn], -1.0 / force_scale, out=b[:n_dyn])
         if self.eliminated and len(self.limited):
-            # -tau_max <= (M v_dot - J^T f + h)[joint] <= tau_max, normalised by the torque scale
-            joints = self._limited_rows
-            torque_scale = layout.torque_scale
-            self.C[self._torque_rows, :nf] = dynamics[joints] * self._torque_row_scale
-            h = state.nonlinear[joints]
-            self.u[self._torque_rows] = (self._limits - h) * (1.0 / torque_scale)
-            self.l[self._torque_rows] = (-self._limits - h) * (1.0 / torque_scale)
-        self._nonlinear = state.nonlinear
-        self._built = True
-        return self.problem
+            self._torque_limit_rows(state)
+
+    def _torque_limit_rows(self, state: WbcState) -> None:
+        """Eliminated torques: -tau_max <= (M v_dot - J^T f + h)[joint] <= tau_max, normalised
+        by the torque scale [-]."""
+        rows, nf = self._torque_rows, self._nf
+        joints = self._limited_rows
+        np.multiply(self.dynamics[joints], self._torque_row_scale, out=self.C[rows, :nf])
+        h = state.nonlinear[joints]
+        inv_torque = 1.0 / self.layout.torque_scale
+        np.multiply(np.subtract(self._limits, h, out=self._limit_margin), inv_torque,
+                    out=self.u[rows])
+        np.multiply(np.subtract(self._neg_limits, h, out=self._limit_margin), inv_torque,
+                    out=self.l[rows])
 
     def torques(self, x_phys: np.ndarray) -> np.ndarray:
         """Eliminated torques of a solution (physical units): (M v_dot + h - J^T f)[actuated]

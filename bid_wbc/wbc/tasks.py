@@ -37,6 +37,22 @@ class Task:
 
     def compute(self, state: WbcState, layout: VariableLayout) -> tuple[np.ndarray, np.ndarray]:
         """Return ``(A, b)``: A is (k, layout.n) over the physical decision vector, b is (k,)."""
+        if not self.vdot_only:
+            raise NotImplementedError
+        A = np.zeros((self.n_rows(layout), layout.n))
+        b = np.empty(len(A))
+        self.fill_vdot(state, layout, A[:, layout.vdot], b)
+        return A, b
+
+    def n_rows(self, layout: VariableLayout) -> int:
+        """Number of rows k of a ``vdot_only`` task."""
+        raise NotImplementedError
+
+    def fill_vdot(self, state: WbcState, layout: VariableLayout, A_vdot: np.ndarray,
+                  b: np.ndarray) -> None:
+        """Write a ``vdot_only`` task's rows in place: ``A_vdot`` (k, nv), the v_dot columns of
+        A (the others are zero), and ``b`` (k,); no allocation of A (the QP builder stacks the
+        rows of all such tasks into one buffer).  :meth:`compute` is built on it."""
         raise NotImplementedError
 
     def unit(self, layout: VariableLayout) -> float:
@@ -62,10 +78,12 @@ class LinearMomentumTask(Task):
         """Desired rate of linear momentum = desired net force on the CoM [N]."""
         self.target[:] = f_com_des
 
-    def compute(self, state, layout):
-        A = np.zeros((3, layout.n))
-        A[:, layout.vdot] = state.centroidal_map[:3]
-        return A, self.target - state.centroidal_drift[:3]
+    def n_rows(self, layout):
+        return 3
+
+    def fill_vdot(self, state, layout, A_vdot, b):
+        A_vdot[:] = state.centroidal_map[:3]
+        np.subtract(self.target, state.centroidal_drift[:3], out=b)
 
     def unit(self, layout):
         return layout.force_scale
@@ -82,15 +100,16 @@ class AngularMomentumTask(Task):
         self.target = np.zeros(3)
         self.yaw_weight = 1.0  # relative weight of the rate about the world z axis
 
-    def compute(self, state, layout):
-        A = np.zeros((3, layout.n))
-        A[:, layout.vdot] = state.centroidal_map[3:]
-        b = self.target - state.centroidal_drift[3:]
+    def n_rows(self, layout):
+        return 3
+
+    def fill_vdot(self, state, layout, A_vdot, b):
+        A_vdot[:] = state.centroidal_map[3:]
+        np.subtract(self.target, state.centroidal_drift[3:], out=b)
         if self.yaw_weight != 1.0:  # the world z row weighted apart
             root = np.sqrt(self.yaw_weight)
-            A[2] *= root
+            A_vdot[2] *= root
             b[2] *= root
-        return A, b
 
     def unit(self, layout):
         return layout.torque_scale
@@ -123,12 +142,15 @@ class FramePositionTask(Task):
         self.velocity[:] = 0.0 if velocity is None else velocity
         self.acceleration[:] = 0.0 if acceleration is None else acceleration
 
-    def compute(self, state, layout):
-        A = np.zeros((3, layout.n))
-        A[:, layout.vdot] = state.frame_jacobian(self.frame)
-        desired = (self.acceleration + self.kp * (self.position - state.frame_position(self.frame))
-                   + self.kd * (self.velocity - state.frame_velocity(self.frame)))
-        return A, desired - state.frame_drift(self.frame)
+    def n_rows(self, layout):
+        return 3
+
+    def fill_vdot(self, state, layout, A_vdot, b):
+        frame = self.frame
+        A_vdot[:] = state.frame_jacobian(frame)
+        desired = (self.acceleration + self.kp * (self.position - state.frame_position(frame))
+                   + self.kd * (self.velocity - state.frame_velocity(frame)))
+        np.subtract(desired, state.frame_drift(frame), out=b)
 
 
 class FrameOrientationTask(Task):
@@ -164,21 +186,22 @@ class FrameOrientationTask(Task):
         """Orientation error log3(R_ref R^T) (3,) [rad], world frame."""
         return pin.log3(self.rotation @ state.frame_rotation(self.frame).T)
 
-    def compute(self, state, layout):
-        A = np.zeros((3, layout.n))
-        A[:, layout.vdot] = state.frame_jacobian6(self.frame)[3:]
+    def n_rows(self, layout):
+        return 3
+
+    def fill_vdot(self, state, layout, A_vdot, b):
+        A_vdot[:] = state.frame_jacobian6(self.frame)[3:]
         omega = state.frame_twist(self.frame)[3:]
         error, rate = self.error(state), self.angular_velocity - omega
         desired = self.angular_acceleration + self.kp * error + self.kd * rate
         if self.yaw_gains is not None:  # the world z axis with its own gains
             desired[2] = (self.angular_acceleration[2] + self.yaw_gains[0] * error[2]
                           + self.yaw_gains[1] * rate[2])
-        b = desired - state.frame_drift6(self.frame)[3:]
+        np.subtract(desired, state.frame_drift6(self.frame)[3:], out=b)
         if self.yaw_weight != 1.0:  # the world z row weighted apart
             root = np.sqrt(self.yaw_weight)
-            A[2] *= root
+            A_vdot[2] *= root
             b[2] *= root
-        return A, b
 
 
 class PostureTask(Task):
@@ -203,18 +226,33 @@ class PostureTask(Task):
         self.kd = float(kd)
         self.leg_rows = np.array(leg_rows, dtype=int)
         self.leg_weight = 1.0
+        self._block: tuple | None = None  # (nv, leg_weight, A_vdot) of the last fill_vdot
 
-    def compute(self, state, layout):
-        nv, root = layout.nv, self.root_nv
-        A = np.zeros((nv - root, layout.n))
-        A[:, root:nv] = np.eye(nv - root)
+    def n_rows(self, layout):
+        return layout.nv - self.root_nv
+
+    def _constant_block(self, nv: int) -> np.ndarray:
+        """The v_dot columns of A, (nv - root_nv, nv): an identity on the joints, the leg rows
+        times sqrt(leg_weight); rebuilt only when ``leg_weight`` (or nv) changes."""
+        if self._block is None or self._block[:2] != (nv, self.leg_weight):
+            root = self.root_nv
+            block = np.zeros((nv - root, nv))
+            block[:, root:nv] = np.eye(nv - root)
+            if self._weighted_legs():
+                block[self.leg_rows] *= np.sqrt(self.leg_weight)
+            self._block = (nv, self.leg_weight, block)
+        return self._block[2]
+
+    def _weighted_legs(self) -> bool:
+        return self.leg_weight != 1.0 and self.leg_rows.size > 0
+
+    def fill_vdot(self, state, layout, A_vdot, b):
+        root = self.root_nv
+        A_vdot[:] = self._constant_block(layout.nv)
         error = pin.difference(state.model, state.q, self.q_ref)[root:]
-        b = self.kp * error - self.kd * state.v[root:]
-        if self.leg_weight != 1.0 and self.leg_rows.size:  # the leg rows weighted apart
-            root_weight = np.sqrt(self.leg_weight)
-            A[self.leg_rows] *= root_weight
-            b[self.leg_rows] *= root_weight
-        return A, b
+        np.subtract(self.kp * error, self.kd * state.v[root:], out=b)
+        if self._weighted_legs():  # the leg rows weighted apart
+            b[self.leg_rows] *= np.sqrt(self.leg_weight)
 
 
 class RegularisationTask(Task):

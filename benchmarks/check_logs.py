@@ -1,0 +1,180 @@
+"""Bit-identity check of the closed loop for performance work.
+
+    python benchmarks/check_logs.py save DIR      # on the reference code (e.g. branch main)
+    python benchmarks/check_logs.py compare DIR   # on the changed code
+    python benchmarks/check_logs.py record DIR    # QP assembly: reference problems of each tick
+    python benchmarks/check_logs.py replay DIR    # ... rebuilt by the changed code, compared
+
+The runs: biped3d_hop on biped3d (2 s two-foot hop in place), biped3d accelerating 0 -> 1 m/s
+over 2 s then holding to 4 s, G1 hop (2 s), Bolt hop (2 s) and the paper's point mass (3 s of
+the default scenario).
+
+The multibody runs are not bit-reproducible from one process to the next even on the same
+code: ProxQP's first solve after ``init`` of a new problem size (e.g. the first double-support
+tick) differs in the last bits (~1e-11) between processes, depending on the process (heap
+addresses; the OpenMP thread count changes it too), and the runs diverge from there.  Within a
+process every run is reproducible.  Hence ``save`` appends each process's outcome (a hash of
+every log array and the summary) to ``DIR/hashes.jsonl`` (run it in several processes to
+collect the outcomes of the reference code; the first one's logs are kept as ``.npz``) and
+``compare`` requires the outcome of each run to be one of the reference outcomes, and exits
+non-zero otherwise.  ``record`` / ``replay`` check the deterministic part exactly: the QP
+(H, g, A, b, C, l, u) that the whole-body controller builds for the recorded ``(q, v,
+FootCommand)`` of every tick, and the torques it recovers from the recorded solution.
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import pickle
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from bid_wbc.run import RunOptions, simulate
+from bid_wbc.scenario import JoystickSchedule, Scenario, load_scenario
+
+
+def _hop(duration: float) -> Scenario:
+    return Scenario(duration=duration, joystick=JoystickSchedule.constant(0.0, 0.0, 0.0),
+                    name="hop_in_place")
+
+
+def runs() -> dict:
+    """name -> (controller, scenario, options) of every checked run."""
+    ramp = JoystickSchedule(np.array([[0.0, 0.0, 0.0, 0.0], [2.0, 1.0, 0.0, 0.0],
+                                      [4.0, 1.0, 0.0, 0.0]]), "linear")
+    return {
+        "biped3d_hop": ("biped3d_hop", _hop(2.0), RunOptions(robot="biped3d")),
+        "biped3d_ramp": ("biped3d", Scenario(duration=4.0, joystick=ramp, name="ramp"),
+                         RunOptions(robot="biped3d")),
+        "g1_hop": ("g1", _hop(2.0), RunOptions(robot="g1")),
+        "bolt_hop": ("bolt", _hop(2.0), RunOptions(robot="bolt")),
+        "paper": ("paper", load_scenario("default").with_overrides(duration=3.0), RunOptions()),
+    }
+
+
+def _summary(result) -> dict:
+    return json.loads(json.dumps(result.summary, default=str))
+
+
+def _outcome(result) -> str:
+    """Hash of every log array (name, dtype, shape, bytes) and the summary."""
+    digest = hashlib.sha256()
+    for key in sorted(result.log):
+        array = np.ascontiguousarray(result.log[key])
+        digest.update(f"{key}{array.dtype}{array.shape}".encode())
+        digest.update(array.tobytes())
+    digest.update(json.dumps(_summary(result), sort_keys=True).encode())
+    return digest.hexdigest()
+
+
+def save(directory: Path) -> None:
+    directory.mkdir(parents=True, exist_ok=True)
+    outcomes = {}
+    for name, (controller, scenario, options) in runs().items():
+        result = simulate(controller, scenario, options)
+        outcomes[name] = _outcome(result)
+        if not (directory / f"{name}.npz").exists():
+            np.savez(directory / f"{name}.npz", **result.log)
+        print(f"{name}: {result.summary['status']}, {result.summary['ticks']} ticks, "
+              f"{outcomes[name][:12]}")
+    with open(directory / "hashes.jsonl", "a") as out:
+        out.write(json.dumps(outcomes) + "\n")
+
+
+def compare(directory: Path) -> bool:
+    reference: dict[str, set] = {}
+    for line in (directory / "hashes.jsonl").read_text().splitlines():
+        for name, digest in json.loads(line).items():
+            reference.setdefault(name, set()).add(digest)
+    same = True
+    for name, (controller, scenario, options) in runs().items():
+        digest = _outcome(simulate(controller, scenario, options))
+        known = digest in reference[name]
+        same &= known
+        print(f"{name}: {digest[:12]} {'identical to a reference outcome' if known else 'NEW'} "
+              f"({len(reference[name])} reference outcomes)")
+    return same
+
+
+def _recorded(name: str) -> list:
+    """Per tick of run ``name``: (q, v, command, x_phys, tau) of the whole-body controller."""
+    from bid_wbc.wbc.multibody import MultibodyController as cls
+
+    observe, solve = cls.observe, cls.solve
+    ticks: list = []
+    last: list = [None]
+
+    def recording_observe(self, q, v):
+        last[0] = (np.array(q, dtype=float), np.array(v, dtype=float))
+        return observe(self, q, v)
+
+    def recording_solve(self, command):
+        state = copy.deepcopy(command)
+        result = solve(self, command)
+        ticks.append((*last[0], state, result.tau.copy(), result.v_dot.copy()))
+        return result
+
+    cls.observe, cls.solve = recording_observe, recording_solve
+    try:
+        controller, scenario, options = runs()[name]
+        simulate(controller, scenario, options)
+    finally:
+        cls.observe, cls.solve = observe, solve
+    return ticks
+
+
+def _problems(name: str, ticks: list) -> list:
+    """The QP arrays built for every recorded tick by a fresh controller of run ``name``."""
+    from bid_wbc.config import load_controller
+    from bid_wbc.pipeline import controller_robot, wbc_settings
+    from bid_wbc.robot import load_robot
+    from bid_wbc.wbc.multibody import MultibodyController
+
+    controller_name, _, options = runs()[name]
+    controller = load_controller(controller_name)
+    settings = wbc_settings(controller, False)
+    robot = controller_robot(load_robot(options.robot), settings, controller)
+    wbc = MultibodyController(robot, settings, controller.template.gravity)
+    out = []
+    for q, v, command, *_ in ticks:
+        wbc.observe(q, v)
+        problem, _ = wbc._prepare(copy.deepcopy(command))
+        out.append([np.array(getattr(problem, k)) for k in "HgAbClu"])
+    return out
+
+
+MULTIBODY = ("biped3d_hop", "biped3d_ramp", "g1_hop", "bolt_hop")
+
+
+def record(directory: Path) -> None:
+    directory.mkdir(parents=True, exist_ok=True)
+    for name in MULTIBODY:
+        ticks = _recorded(name)
+        with open(directory / f"{name}.ticks.pkl", "wb") as out:
+            pickle.dump({"ticks": ticks, "problems": _problems(name, ticks)}, out)
+        print(f"{name}: {len(ticks)} ticks recorded")
+
+
+def replay(directory: Path) -> bool:
+    same = True
+    for name in MULTIBODY:
+        with open(directory / f"{name}.ticks.pkl", "rb") as handle:
+            data = pickle.load(handle)
+        problems = _problems(name, data["ticks"])
+        bad = [k for k, (a, b) in enumerate(zip(problems, data["problems"]))
+               if not all(np.array_equal(x, y) for x, y in zip(a, b))]
+        same &= not bad and len(problems) == len(data["problems"])
+        print(f"{name}: {len(problems)} ticks, QP arrays "
+              f"{'identical' if not bad else f'DIFFERENT at ticks {bad[:5]}'}")
+    return same
+
+
+if __name__ == "__main__":
+    command, folder = sys.argv[1], Path(sys.argv[2])
+    actions = {"save": save, "compare": compare, "record": record, "replay": replay}
+    result = actions[command](folder)
+    if command in ("compare", "replay"):
+        sys.exit(0 if result else 1)
