@@ -189,6 +189,7 @@ class MultibodyPipeline:
         self.wbc.observe(q0, v0)
         self.initial_feet = self.wbc.foot_positions()  # the template's first swing starts here
         self._limits = robot.torque_limits
+        self._neg_limits = -self._limits
         self._touched = np.zeros(2, dtype=bool)
         self._touch_time = np.zeros(2)
         from .wbc.multibody import FootCommand, SwingReference
@@ -260,7 +261,7 @@ class MultibodyPipeline:
                               swing_heading=joystick.yaw + yaw_rate * ahead)
         result = self.wbc.solve(command)
         # the QP meets the limits to its tolerance; the actuators never exceed them
-        tau = np.clip(result.tau, -self._limits, self._limits)
+        tau = np.clip(result.tau, self._neg_limits, self._limits)
         tick = TickResult(tau, result.f_contact, int(result.status), result.iterations,
                           active_bits(result.active), tau, result.foot_force)
         return tick, self.wbc.foot_positions()

@@ -54,8 +54,8 @@ class WbcState:
         self._position: dict[str, np.ndarray] = {}
         self._velocity: dict[str, np.ndarray] = {}
         self._drift: dict[str, np.ndarray] = {}
-        self._triu = np.triu_indices(nv, 1)
-        self._lower = (self._triu[1], self._triu[0])
+        # strictly lower triangle: crba fills the upper one, the lower is its transpose
+        self._lower = np.tril(np.ones((nv, nv), dtype=bool), -1)
         self._derivatives: set[str] = set()
         self._spatial: dict[str, int] = {}
         self._jacobian6: dict[str, np.ndarray] = {}
@@ -109,7 +109,7 @@ class WbcState:
         mass = pin.crba(model, data, q).reshape(self._square)  # eigenpy squeezes nv = 1
         self.mass_matrix[:] = mass
         if model.nv > 1:  # crba fills the upper triangle
-            self.mass_matrix[self._lower] = mass[self._triu]
+            np.copyto(self.mass_matrix, mass.T, where=self._lower)
         self.nonlinear[:] = pin.nonLinearEffects(model, data, q, v)
         pin.computeCentroidalMapTimeVariation(model, data, q, v)
         self.centroidal_map[:] = data.Ag.reshape(self._wide)
