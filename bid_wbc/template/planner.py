@@ -157,8 +157,9 @@ class BidPlanner:
         ``plan_stance`` is a pure function of ``(leg, t_start, pos, vel)`` and of the one
         target it asks ``target_fn`` for, at the plan's next touch-down: a kept plan of the
         same ``(leg, t_start [s], pos [m], vel [m/s])`` to the bit is returned when that target
-        is still the same to the bit.  The stance previews hit (the same two plans every
-        stance tick while the joystick's targets hold still); a flight replan never does.
+        is still the same to the bit (``params`` and ``nodes`` are the planner's, fixed).  The
+        stance previews hit (the same two plans every stance tick while the joystick's targets
+        hold still); a flight replan never does.
         """
         target_fn = self._target(t_now)
         key = (leg, t_start, pos.tobytes(), vel.tobytes())
