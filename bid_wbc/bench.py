@@ -40,7 +40,11 @@ def bench_replan(samples: int = 2000, batch: int = 20) -> float:
     """Median time [us] of one flight-tick replan (:meth:`BidPlanner.replan_flight`):
     touch-down prediction and both previewed stances (vertical, x and y with force focusing)."""
     planner, pos, vel = _flight_planner()
-    return _median_us(lambda: planner.replan_flight(0.0, pos, vel), samples, batch)
+
+    def replan():
+        planner._plans.clear()  # the same state each call: time the planning, not the kept plans
+        planner.replan_flight(0.0, pos, vel)
+    return _median_us(replan, samples, batch)
 
 
 def bench_planner_step(samples: int = 2000, batch: int = 20) -> float:
@@ -50,6 +54,7 @@ def bench_planner_step(samples: int = 2000, batch: int = 20) -> float:
 
     def tick():
         planner.machine.flight_ticks = 0
+        planner._plans.clear()  # as in a flight tick of the loop, where no kept plan fits
         planner.step(0.0, pos, vel)
     return _median_us(tick, samples, batch)
 
