@@ -26,6 +26,7 @@ planner = BidPlanner(params, 1e-3, joystick)
 pos, vel = np.array([0.0, 0.0, 1.08]), np.array([2.0, 0.1, 0.5])
 for _ in range(int(sys.argv[1])):
     planner.machine.flight_ticks = 0
+    planner._plans.clear()  # the same state each call: count the planning, not the kept plans
     planner.{call}
 """
 CALLS = {"planner_step": "step(0.0, pos, vel)", "replan_flight": "replan_flight(0.0, pos, vel)"}

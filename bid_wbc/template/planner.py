@@ -159,9 +159,11 @@ class BidPlanner:
         same ``(leg, t_start [s], pos [m], vel [m/s])`` to the bit is returned when that target
         is still the same to the bit (``params`` and ``nodes`` are the planner's, fixed).  The
         stance previews hit (the same two plans every stance tick while the joystick's targets
-        hold still); a flight replan never does.
+        hold still); a flight replan never does, so flight ticks plan without the bookkeeping.
         """
         target_fn = self._target(t_now)
+        if self.machine.phase is not Phase.STANCE:
+            return plan_stance(self.params, self.nodes, leg, t_start, pos, vel, target_fn)
         key = (leg, t_start, pos.tobytes(), vel.tobytes())
         plan = self._plans.get(key)
         if plan is not None and (target_fn(plan.t_next_touchdown, other_leg(leg)).tobytes()
