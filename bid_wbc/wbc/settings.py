@@ -153,21 +153,21 @@ class WbcSettings:
         table = dict(table or {})
         names = {f.name for f in fields(cls)}
         check_keys(table, names, "wbc", source or "")
-        phases = {}
+        subtables = {}  # [wbc.stance], [wbc.flight] weights; [wbc.posture] joint angles
         for phase in ("stance", "flight"):
             sub = table.pop(phase, {})
             if not isinstance(sub, dict):
                 raise ConfigError(f"wbc.{phase}", sub, "must be a table of weights", source)
             check_keys(sub, set(WEIGHTS), f"wbc.{phase}", source or "")
-            phases[phase] = tuple((name, number(sub, name, f"wbc.{phase}", source, minimum=0.0,
-                                                strict_min=name == "w_momentum"))
-                                  for name in sorted(sub))
+            subtables[phase] = tuple((name, number(sub, name, f"wbc.{phase}", source,
+                                                   minimum=0.0, strict_min=name == "w_momentum"))
+                                     for name in sorted(sub))
         posture = table.pop("posture", {})
         if not isinstance(posture, dict):
             raise ConfigError("wbc.posture", posture, "must be a table of joint angles [rad]",
                               source)
-        phases["posture"] = tuple((joint, number(posture, joint, "wbc.posture", source))
-                                  for joint in sorted(posture))
+        subtables["posture"] = tuple((joint, number(posture, joint, "wbc.posture", source))
+                                     for joint in sorted(posture))
         names -= {"stance", "flight", "posture"}
         values: dict = {}
         defaults = cls()
@@ -191,7 +191,7 @@ class WbcSettings:
                                       maximum=1e-2 if name == "eps_abs" else None)
             else:
                 values[name] = number(table, name, "wbc", source, default=default, minimum=0.0)
-        return cls(**values, **phases)
+        return cls(**values, **subtables)
 
 
 def _check_max_iter(value, source: str | None = None) -> int:
