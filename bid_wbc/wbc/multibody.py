@@ -181,7 +181,6 @@ class MultibodyController:
         self.solver = QpSolver(s.eps_abs, s.max_iter, s.time_limit)
         self._builders: dict[tuple, QpBuilder] = {}
         self._weights: tuple = (None, {})  # (settings, {phase: {weight: value}}), see _phase_weights
-        self._rotations: dict[str, tuple[str, np.ndarray]] = {}  # see _heading_rotation
         self._last_tau = np.zeros(robot.n_actuated)
         self.last_problem: QpProblem | None = None
 
@@ -231,15 +230,6 @@ class MultibodyController:
             self._weights = (self.settings, table)
         return table[phase]
 
-    def _heading_rotation(self, which: str, yaw: float) -> np.ndarray:
-        """The yaw rotation (3, 3) of ``yaw`` [rad], kept while the yaw of ``which`` ("heading"
-        or "swing") does not change to the bit (the callers only read it)."""
-        key = float(yaw).hex()  # tells -0.0 from 0.0, as the rotation's zeros do
-        last = self._rotations.get(which)
-        if last is None or last[0] != key:
-            last = self._rotations[which] = (key, _yaw_rotation(yaw))
-        return last[1]
-
     def _prepare(self, command: FootCommand):
         s, state = self.settings, self.state
         phase = "stance" if command.stance_legs else "flight"
@@ -254,9 +244,9 @@ class MultibodyController:
                 (command.contact_age[leg] + 1e-12) / s.contact_ramp_time
             foot.set_ramp(ramp)
             contacts.append(foot)
-        heading = self._heading_rotation("heading", command.heading)
+        heading = _yaw_rotation(command.heading)
         swing_rotation = heading if command.swing_heading is None else \
-            self._heading_rotation("swing", command.swing_heading)
+            _yaw_rotation(command.swing_heading)
         yaw_rate = np.array([0.0, 0.0, command.yaw_rate])
         tasks: list[Task] = [self.regularisation]
         torso = self.torso

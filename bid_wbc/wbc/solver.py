@@ -74,7 +74,7 @@ class QpSolver:
             raise ValueError(f"time_limit = {time_limit!r}: must be > 0 [s]")
         self._solvers: dict[tuple[int, int, int], proxqp.dense.QP] = {}
         self._cold: set[tuple[int, int, int]] = set()
-        self._budgets: dict[int, int] = {}  # id(qp) -> iteration budget last set (_limit)
+        self._budgets: dict[int, int] = {}  # id(qp) -> the iteration budget its settings hold
         self.n_init = 0  # number of ProxQP initialisations so far (for inspection / tests)
         self.n_timeouts = 0  # ticks whose cold retry the time limit skipped
 
@@ -94,7 +94,7 @@ class QpSolver:
             qp = proxqp.dense.QP(*key)
             qp.settings.eps_abs = self.eps_abs
             qp.settings.eps_rel = 0.0
-            self._set_limit(qp, self.max_iter)
+            self._limit(qp, self.max_iter)
             qp.settings.verbose = False
             # a warm start whose primal and dual residuals still vanish after an update of the
             # bounds alone (a contact's force ramp) is not optimal when its multipliers no longer
@@ -112,7 +112,7 @@ class QpSolver:
         else:
             # keep the preconditioner of init (recomputing it costs most of a cold solve)
             qp.update(H, problem.g, A, b, C, l, u, False)
-            self._set_limit(qp, self.max_iter)
+            self._limit(qp, self.max_iter)
             if warm:
                 qp.solve()
             else:
@@ -129,7 +129,7 @@ class QpSolver:
                 timed_out = True
                 self.n_timeouts += 1
             else:
-                self._set_limit(qp, self.max_iter - iterations)
+                self._limit(qp, self.max_iter - iterations)
                 self._cold_solve(qp)
                 results = qp.results
                 info = results.info
@@ -143,16 +143,12 @@ class QpSolver:
         status = "TIME_LIMIT" if timed_out else info.status.name
         return SolverOutput(x, np.array(results.z), False, status, iterations, timed_out)
 
-    @staticmethod
-    def _limit(qp, budget: int) -> None:
-        """Let the next ProxQP solve run at most ``budget`` inner iterations."""
-        qp.settings.max_iter, qp.settings.max_iter_in = iteration_limits(budget)
-
-    def _set_limit(self, qp, budget: int) -> None:
-        """:meth:`_limit`, skipped when ``qp``'s settings already have this ``budget`` (the
-        same budget each tick but after a cold retry)."""
+    def _limit(self, qp, budget: int) -> None:
+        """Let the next ProxQP solve of ``qp`` run at most ``budget`` inner iterations (its
+        settings are written only when the budget changes: the same each tick but after a cold
+        retry)."""
         if self._budgets.get(id(qp)) != budget:
-            self._limit(qp, budget)
+            qp.settings.max_iter, qp.settings.max_iter_in = iteration_limits(budget)
             self._budgets[id(qp)] = budget
 
     @staticmethod

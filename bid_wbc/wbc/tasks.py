@@ -6,7 +6,10 @@ A task is a residual ``A x_phys - b`` over the physical decision vector (see
 magnitude of the residual (a force [N], an acceleration [m/s^2] or a moment [N m]), so that weights
 are dimensionless.  Tasks read :class:`bid_wbc.wbc.state.WbcState`; they never run Pinocchio.
 
-Adding a task: subclass :class:`Task`, implement :meth:`Task.compute` and :meth:`Task.unit`.
+Adding a task: subclass :class:`Task` and implement :meth:`Task.unit`; a task on v_dot alone
+(``vdot_only = True``) implements :meth:`Task.n_rows` and :meth:`Task.fill_vdot`, which write
+its rows into the QP builder's buffer (:meth:`Task.compute` is built on them), any other task
+:meth:`Task.compute`.
 """
 from __future__ import annotations
 
