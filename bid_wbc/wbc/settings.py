@@ -19,7 +19,9 @@ robots.  Every key is optional; unknown keys and out-of-range values raise
     posture_kd = 20.0            # [1/s]
     eps_abs = 1e-9               # ProxQP tolerance on the normalised problem (~5e-7 N for 50 kg)
     max_iter = 200               # ProxQP iterations per tick, warm solve + cold retry (typical: 2-10)
-    time_limit = 0.02            # wall-clock limit per tick [s]: no cold retry once exceeded
+    # time_limit = 0.002         # wall-clock limit per tick [s] for a real robot's loop: no cold
+    #                            # retry once exceeded (default: none; a simulated run then
+    #                            # depends on the machine's speed)
     strict = false               # true: raise NoSolutionFound instead of the fallback
     # mu = 1.0                   # override robot.toml [contact] mu [-]
     # max_leg_force = 10000.0    # override robot.toml [contact] max_leg_force [N]
@@ -49,8 +51,6 @@ from dataclasses import dataclass, fields, replace
 
 from ..errors import ConfigError
 from ..tomlio import check_keys, finite_float, number
-from .solver import DEFAULT_TIME_LIMIT
-
 MAX_ITER_LIMIT = 100_000
 """Largest ``max_iter`` accepted (a tick of the point mass then takes at most ~0.1 s)."""
 
@@ -89,7 +89,7 @@ class WbcSettings:
     posture_kd: float = 20.0  # [1/s]
     eps_abs: float = 1e-9
     max_iter: int = 200
-    time_limit: float = DEFAULT_TIME_LIMIT  # [s]
+    time_limit: float | None = None  # [s] wall-clock limit per tick; None: none (max_iter bounds)
     strict: bool = False
     mu: float | None = None            # [-] overrides the robot's mu when set
     max_leg_force: float | None = None  # [N] overrides the robot's max_leg_force when set
@@ -127,8 +127,9 @@ class WbcSettings:
         finite_float(self.w_momentum, "wbc.w_momentum", minimum=0.0, strict_min=True)
         finite_float(self.eps_abs, "wbc.eps_abs", minimum=0.0, maximum=1e-2, strict_min=True)
         _check_max_iter(self.max_iter)
-        finite_float(self.time_limit, "wbc.time_limit", minimum=0.0, maximum=10.0,
-                     strict_min=True)
+        if self.time_limit is not None:
+            finite_float(self.time_limit, "wbc.time_limit", minimum=0.0, maximum=10.0,
+                         strict_min=True)
         if not isinstance(self.strict, bool):
             raise ConfigError("wbc.strict", self.strict, "must be true or false")
         for name in ("mu", "max_leg_force"):

@@ -12,8 +12,18 @@ solve and its cold retry, the figure ``SolverOutput.iterations`` reports.  ProxQ
 outer loop by ``settings.max_iter`` and each inner loop by ``settings.max_iter_in`` + 1
 iterations (0.8: 1501 by default, so a failing solve ran 200 x 1501 iterations); the solver
 sets both from the iterations left, their product never above it (:func:`iteration_limits`).
-``time_limit`` [s] bounds the wall-clock time: the cold retry is skipped (the tick is a
-failure, ``SolverOutput.timed_out``) once the warm solve alone took longer.
+Reproducible: the same problems give the same results, bit for bit, in any process.  The
+solver is ProxQP's portable build (:mod:`bid_wbc.wbc.proxsuite_build` says why), and every
+problem is first copied into buffers that start on a 64-byte boundary (:func:`aligned_zeros`),
+kept per problem size: vectorised sums over an array depend on where it starts in memory, and
+NumPy places the caller's arrays (a view may start at any 8-byte offset) wherever its allocator
+has room, which differs between processes.
+
+No wall-clock time enters a solve by default: ``max_iter`` bounds the work.  ``time_limit`` [s]
+(None by default) is an explicit option for a real robot's control loop: the cold retry is
+skipped (the tick is a failure, ``SolverOutput.timed_out``) once the warm solve alone took
+longer, so a solve then depends on the machine's speed and a simulated run is no longer a
+function of its inputs.
 """
 from __future__ import annotations
 
@@ -22,15 +32,53 @@ import time
 from typing import NamedTuple
 
 import numpy as np
-from proxsuite import proxqp
+from .proxsuite_build import proxqp
 
 from .qp import QpProblem
 
 _WARM = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
 _COLD = proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
 _SOLVED = proxqp.PROXQP_SOLVED
-DEFAULT_TIME_LIMIT = 0.02
-"""Default wall-clock limit of one tick's QP [s] (``[wbc] time_limit``)."""
+ALIGNMENT = 64
+"""Byte boundary on which the arrays handed to ProxQP start (a cache line; AVX-512's width)."""
+
+
+def aligned_zeros(shape, alignment: int = ALIGNMENT) -> np.ndarray:
+    """A C-contiguous float64 array of zeros whose data starts on an ``alignment``-byte boundary."""
+    shape = (shape,) if isinstance(shape, int) else tuple(shape)
+    size = math.prod(shape)
+    raw = np.zeros(size * 8 + alignment, dtype=np.uint8)
+    start = -raw.ctypes.data % alignment
+    return raw[start:start + size * 8].view(np.float64).reshape(shape)
+
+
+class _Staging:
+    """64-byte-aligned copies of one problem size's arrays, handed to ProxQP instead of the
+    caller's (whose placement in memory differs from process to process)."""
+
+    __slots__ = ("H", "g", "A", "b", "C", "l", "u")
+
+    def __init__(self, n: int, n_eq: int, n_in: int):
+        self.H, self.g = aligned_zeros((n, n)), aligned_zeros(n)
+        self.A, self.b = aligned_zeros((n_eq, n)), aligned_zeros(n_eq)
+        self.C, self.l, self.u = aligned_zeros((n_in, n)), aligned_zeros(n_in), aligned_zeros(n_in)
+
+    def load(self, problem: QpProblem) -> tuple:
+        """Copy ``problem`` in; return (H, g, A, b, C, l, u) for ProxQP (None for an empty
+        block)."""
+        np.copyto(self.H, problem.H)
+        np.copyto(self.g, problem.g)
+        A = b = C = l = u = None
+        if len(self.b):
+            np.copyto(self.A, problem.A)
+            np.copyto(self.b, problem.b)
+            A, b = self.A, self.b
+        if len(self.l):
+            np.copyto(self.C, problem.C)
+            np.copyto(self.l, problem.l)
+            np.copyto(self.u, problem.u)
+            C, l, u = self.C, self.l, self.u
+        return self.H, self.g, A, b, C, l, u
 
 
 def iteration_limits(budget: int) -> tuple[int, int]:
@@ -64,15 +112,18 @@ class QpSolver:
     """Persistent ProxQP solvers, one per problem size (init once, then update + warm start)."""
 
     def __init__(self, eps_abs: float = 1e-9, max_iter: int = 200,
-                 time_limit: float = DEFAULT_TIME_LIMIT):
+                 time_limit: float | None = None):
+        """``time_limit`` [s]: None (default) for no wall-clock limit; a number > 0 skips the
+        cold retry once the warm solve took longer (a real robot's loop; not reproducible)."""
         self.eps_abs = float(eps_abs)
         self.max_iter = int(max_iter)
         if self.max_iter < 1:
             raise ValueError(f"max_iter = {max_iter!r}: must be >= 1")
-        self.time_limit = float(time_limit)
-        if not self.time_limit > 0:
-            raise ValueError(f"time_limit = {time_limit!r}: must be > 0 [s]")
+        self.time_limit = None if time_limit is None else float(time_limit)
+        if self.time_limit is not None and not self.time_limit > 0:
+            raise ValueError(f"time_limit = {time_limit!r}: must be > 0 [s] or None")
         self._solvers: dict[tuple[int, int, int], proxqp.dense.QP] = {}
+        self._staging: dict[tuple[int, int, int], _Staging] = {}
         self._cold: set[tuple[int, int, int]] = set()
         self._budgets: dict[int, int] = {}  # id(qp) -> the iteration budget its settings hold
         self.n_init = 0  # number of ProxQP initialisations so far (for inspection / tests)
@@ -80,16 +131,14 @@ class QpSolver:
 
     def solve(self, problem: QpProblem) -> SolverOutput:
         """Solve ``problem``; never raises on a solver failure (see ``SolverOutput.solved``)."""
-        H, A, C = problem.H, problem.A, problem.C
-        key = (len(H), len(A), len(C))
-        b, l, u = problem.b, problem.l, problem.u
-        if not key[1]:
-            A = b = None
-        if not key[2]:
-            C = l = u = None
+        key = (len(problem.H), len(problem.A), len(problem.C))
+        staging = self._staging.get(key)
+        if staging is None:
+            staging = self._staging[key] = _Staging(*key)
+        H, g, A, b, C, l, u = staging.load(problem)
         qp = self._solvers.get(key)
         warm = qp is not None and key not in self._cold
-        started = time.perf_counter()
+        started = time.perf_counter() if self.time_limit is not None else 0.0
         if qp is None:
             qp = proxqp.dense.QP(*key)
             qp.settings.eps_abs = self.eps_abs
@@ -105,13 +154,13 @@ class QpSolver:
             qp.settings.eps_duality_gap_rel = 0.0
             # set before init: switching to it after init, before a first solve, segfaults
             qp.settings.initial_guess = _WARM
-            qp.init(H, problem.g, A, b, C, l, u, compute_preconditioner=True)
+            qp.init(H, g, A, b, C, l, u, compute_preconditioner=True)
             self._solvers[key] = qp
             self.n_init += 1
             qp.solve()
         else:
             # keep the preconditioner of init (recomputing it costs most of a cold solve)
-            qp.update(H, problem.g, A, b, C, l, u, False)
+            qp.update(H, g, A, b, C, l, u, False)
             self._limit(qp, self.max_iter)
             if warm:
                 qp.solve()
@@ -125,7 +174,7 @@ class QpSolver:
             # a warm start can mislead ProxQP at degenerate vertices (e.g. a zero leg force held
             # by friction and unilaterality at once: false PRIMAL_INFEASIBLE); retry cold once,
             # with the iterations and the time that are left
-            if time.perf_counter() - started > self.time_limit:
+            if self.time_limit is not None and time.perf_counter() - started > self.time_limit:
                 timed_out = True
                 self.n_timeouts += 1
             else:
