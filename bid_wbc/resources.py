@@ -34,28 +34,91 @@ def data_dir(kind: str) -> Path:
     raise FileNotFoundError(f"no {kind} folder found under {', '.join(map(str, _candidates()))}")
 
 
+def _is_path(name_or_path: str | os.PathLike, suffix: str) -> bool:
+    """A path, not a name: a ``PathLike``, or text with a path separator or ending in ``suffix``."""
+    if isinstance(name_or_path, os.PathLike):
+        return True
+    text = str(name_or_path)
+    return text.endswith(suffix) or any(sep and sep in text for sep in ("/", os.sep, os.altsep))
+
+
+def _shipped(kind: str, name: str, suffix: str) -> tuple[Path | None, list[str]]:
+    """The shipped file of ``name`` (None when there is none) and the shipped names."""
+    try:
+        folder = data_dir(kind)
+    except OSError:
+        return None, []
+    if kind == "robots":
+        candidate = folder / name / f"robot{suffix}"
+        known = sorted(p.parent.name for p in folder.glob(f"*/robot{suffix}"))
+    else:
+        candidate = folder / f"{name}{suffix}"
+        known = sorted(p.stem for p in folder.glob(f"*{suffix}"))
+    return (candidate if candidate.is_file() else None), known
+
+
+def _same(a: Path, b: Path) -> bool:
+    try:
+        return a.samefile(b)
+    except OSError:
+        return False
+
+
 def resolve(kind: str, name_or_path: str | os.PathLike, suffix: str = ".toml") -> Path:
     """Return the file for a shipped name (``paper``) or an explicit path (``./my.toml``).
 
-    Raises :class:`bid_wbc.errors.ConfigError` naming the known names when neither exists.
+    The rule (README, "Names and paths"):
+
+    * a **path** is a ``PathLike`` or text that contains a path separator or ends in ``.toml``
+      (``./g1``, ``robots/g1``, ``my.toml``); it names that file, or for robots that folder's
+      ``robot.toml``;
+    * any other text is a **name**: the shipped item of that name.  A file or folder of the same
+      name in the working directory never shadows it; only for robots, a folder that holds a
+      ``robot.toml`` is also a robot, so a name that is both a shipped robot and such a folder
+      (not the shipped one itself) is ambiguous, and a name that is only such a folder is the
+      folder.
+
+    Raises :class:`bid_wbc.errors.ConfigError` (one line) for a path that holds no such file, an
+    ambiguous robot name (saying to write ``./NAME`` for the folder or the shipped robot's path)
+    and an unknown name (listing the known names).
     """
     from .errors import ConfigError
 
+    field = kind.rstrip("s")
     text = str(name_or_path)
-    path = Path(text)
-    if path.suffix == suffix or os.sep in text or path.exists():
+    if not text:
+        known = ", ".join(_shipped(kind, "", suffix)[1]) or "none"
+        raise ConfigError(field, text, f"a shipped name ({known}) or a path")
+    if _is_path(name_or_path, suffix):
+        path = Path(text)
         if path.is_file():
             return path
-        if path.is_dir() and (path / f"robot{suffix}").is_file():
-            return path / f"robot{suffix}"
-        raise ConfigError(kind.rstrip("s"), text, "no such file")
-    folder = data_dir(kind)
-    if kind == "robots":
-        candidate = folder / text / f"robot{suffix}"
-        known = sorted(p.parent.name for p in folder.glob(f"*/robot{suffix}"))
-    else:
-        candidate = folder / f"{text}{suffix}"
-        known = sorted(p.stem for p in folder.glob(f"*{suffix}"))
-    if candidate.is_file():
-        return candidate
-    raise ConfigError(kind.rstrip("s"), text, f"unknown name; known: {', '.join(known) or 'none'}")
+        if path.is_dir():
+            if kind == "robots":
+                if (path / f"robot{suffix}").is_file():
+                    return path / f"robot{suffix}"
+                raise ConfigError(field, text, f"a folder without a robot{suffix}")
+            raise ConfigError(field, text, f"a folder, not a {suffix} file")
+        raise ConfigError(field, text, "no such file")
+
+    shipped, known = _shipped(kind, text, suffix)
+    local = Path(text)
+    local_robot = local / f"robot{suffix}"
+    here = f".{os.sep}{text}"
+    if kind == "robots" and local_robot.is_file():
+        if shipped is None:
+            return local_robot
+        if _same(shipped, local_robot):  # the shipped folder itself (run from robots/)
+            return shipped
+        raise ConfigError(field, text, f"ambiguous: both the shipped robot and the robot folder "
+                                       f"{here}; for the folder write {here}, for the shipped "
+                                       f"robot {shipped.parent}")
+    if shipped is not None:
+        return shipped
+    hint = ""
+    if local.is_file():
+        hint = f"; for the file here write {here}"
+    elif local.is_dir():
+        hint = (f"; {here} is a folder without a robot{suffix}" if kind == "robots"
+                else f"; {here} is a folder")
+    raise ConfigError(field, text, f"unknown name; known: {', '.join(known) or 'none'}{hint}")
