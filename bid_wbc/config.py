@@ -19,6 +19,9 @@ A controller file ``controllers/<name>.toml`` holds::
     min_flight_time = 0.05   # sensed touch-down (multibody): ignored before this flight time [s]
     replan_stance = false    # replan the rest of each stance every tick (Sec. III-F), see
                              # bid_wbc.template.replan
+    # command_accel = 1.0    # the joystick's velocity approaches the typed one at <= this [m/s^2]
+    # command_yaw_accel = 2.0  # ... and its yaw rate [rad/s^2] (absent: at once, as in the paper)
+    # command_time_constant = 0.5  # near the typed velocity: rate |v_typed - v| / this [s]
 
     [wbc]                    # whole-body QP settings, read by bid_wbc.wbc
 
@@ -62,6 +65,9 @@ class TemplateParams:
     foot_spacing: float = 0.2
     min_flight_time: float = 0.05
     replan_stance: bool = False
+    command_accel: float | None = None      # [m/s^2], bid_wbc.template.steering
+    command_yaw_accel: float | None = None  # [rad/s^2]
+    command_time_constant: float | None = None  # [s]
     source: str | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
@@ -100,6 +106,12 @@ class TemplateParams:
         for name in ("foot_spacing", "min_flight_time"):
             if not getattr(self, name) >= 0:
                 raise ConfigError(f"template.{name}", getattr(self, name), "must be >= 0", src)
+        for name in ("command_accel", "command_yaw_accel", "command_time_constant"):
+            value = getattr(self, name)
+            if value is not None and not (isinstance(value, (int, float))
+                                          and not isinstance(value, bool)
+                                          and 0 < value <= 1000):
+                raise ConfigError(f"template.{name}", value, "must be > 0 and <= 1000", src)
         if not isinstance(self.replan_stance, bool):
             raise ConfigError("template.replan_stance", self.replan_stance,
                               "must be true or false", src)
@@ -143,6 +155,9 @@ _FLOAT_KEYS = {
     "swing_height": dict(minimum=0.0),
     "foot_spacing": dict(minimum=0.0),
     "min_flight_time": dict(minimum=0.0),
+    "command_accel": dict(strict_min=True, minimum=0.0, maximum=1000.0),
+    "command_yaw_accel": dict(strict_min=True, minimum=0.0, maximum=1000.0),
+    "command_time_constant": dict(strict_min=True, minimum=0.0, maximum=1000.0),
 }
 _REQUIRED = ("mass", "apex_height", "touchdown_height", "stance_time", "sway_offset", "apex_td_min")
 
@@ -155,7 +170,7 @@ def _template_values(table: dict, keys, required, source: str | None) -> dict[st
     for key in keys:
         values[key] = number(table, key, "template", source,
                              default=None if key in required else getattr(defaults, key),
-                             **_FLOAT_KEYS[key])
+                             required=key in required, **_FLOAT_KEYS[key])
     leg = table.get("first_stance_leg", defaults.first_stance_leg)
     if not isinstance(leg, str):
         raise ConfigError("template.first_stance_leg", leg, "must be a string", source)

@@ -205,7 +205,9 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
 
     com_pos = np.array(scenario.com_pos if scenario.com_pos is not None
                        else (0.0, 0.0, params.z_apex_des), dtype=float)
-    joystick = Joystick(pos=com_pos[:2])
+    joystick = Joystick(pos=com_pos[:2], max_accel=params.command_accel,
+                        max_yaw_accel=params.command_yaw_accel,
+                        time_constant=params.command_time_constant)
     faults = run_faults(scenario, options)
     planner, pipeline = make_pipeline(controller, scenario, options, joystick, com_pos, faults)
     plant = pipeline.plant
@@ -238,7 +240,7 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
             com, com_vel = pipeline.com_state(seen)
             out = planner.step(t, com, com_vel, seen.foot_contact if sensed else None,
                                pipeline.feet())
-            tick, feet = pipeline.track(t, seen, out, com, com_vel, joystick, yaw_rate)
+            tick, feet = pipeline.track(t, seen, out, com, com_vel, joystick, joystick.yaw_rate)
             if faulty:
                 feet = pipeline.true_feet(feet, pos_offset)
             else:

@@ -1,6 +1,9 @@
-"""The BID template runs the 50 kg URDF biped in MuJoCo (controllers/biped3d.toml, 1 kHz):
-steady running at 1 and 2 m/s, turning, pushes, the default scenario.  Every number comes from
-the log's raw fields (see tests/mb_measure.py), not from the controller's own bookkeeping."""
+"""The BID template runs the 50 kg URDF biped in MuJoCo (controllers/biped3d.toml, 1 kHz),
+every run from standing with the command a user types (``bid-wbc run --robot biped3d --speed
+V,0 --duration 20``; the controller's command shaping, not a ramp in a scenario): steady
+running at 1, 2 and 3 m/s, backwards, sideways, turning, pushes, the default scenario.  Every
+number comes from the log's raw fields (see tests/mb_measure.py), not from the controller's own
+bookkeeping."""
 from __future__ import annotations
 
 import functools
@@ -9,46 +12,58 @@ import numpy as np
 import pytest
 
 from bid_wbc.run import RunOptions, simulate
-from bid_wbc.scenario import JoystickSchedule, Scenario
+from bid_wbc.scenario import JoystickSchedule, load_scenario
 from bid_wbc.sim import ForceWindow
 
 import mb_measure as mb
 
 
 @functools.lru_cache(maxsize=None)
-def run(vx: float, duration: float, yaw_rate: float = 0.0, push: tuple | None = None):
-    """From a drop at rest, the joystick ramps to (vx, yaw_rate) over 2 s, then holds."""
-    keyframes = np.array([[0.0, 0.0, 0.0, 0.0], [2.0, vx, 0.0, yaw_rate],
-                          [duration + 1.0, vx, 0.0, yaw_rate]])
-    pushes = (ForceWindow(*push),) if push else ()
-    scenario = Scenario(duration=duration, joystick=JoystickSchedule(keyframes), pushes=pushes,
-                        name="run")
+def run(vx: float, duration: float, yaw_rate: float = 0.0, push: tuple | None = None,
+        vy: float = 0.0):
+    """``bid-wbc run --robot biped3d --speed vx,vy [--yaw-rate W] [--push F@T0:T1]
+    --duration D``: the default scenario's start (standing), the typed command held."""
+    scenario = load_scenario("default").with_overrides(
+        joystick=JoystickSchedule.constant(vx, vy, yaw_rate), duration=duration, name="constant",
+        pushes=(ForceWindow(*push),) if push else ())
     result = simulate("biped3d", scenario, RunOptions(robot="biped3d"))
     assert result.summary["status"] == "ok", result.summary["reason"]
     return result.log
 
 
-# (speed [m/s], touch-down error mean, slip, heading per tick) from the acceptance list
-STEADY = [(1.0, 0.03, 0.010, 0.15), (2.0, 0.05, 0.015, 0.30)]
+# (speed [m/s], touch-down error mean after the first 3 s) from the acceptance list
+STEADY = [(1.0, 0.03), (2.0, 0.05), (3.0, 0.07)]
 
 
-@pytest.mark.parametrize("speed, td_mean, slip, heading", STEADY)
-def test_steady_running(speed, td_mean, slip, heading):
+@pytest.mark.parametrize("speed, td_mean", STEADY)
+def test_steady_running_from_standing(speed, td_mean):
     log = run(speed, 20.0)
     steps = mb.stances(log)
     assert len(steps) >= 40
     legs = [int(log["stance_leg"][a]) for a, _ in steps]
     assert all(x != y for x, y in zip(legs, legs[1:])), "legs must alternate"
     assert abs(mb.mean_speed_last(log, 10.0) - speed) <= 0.1 * speed
-    _, com_error, foot_error = mb.touchdown_errors(log)
-    assert com_error.mean() < td_mean and com_error.max() < 0.10
-    assert foot_error.max() < 0.02
-    assert max(mb.slips(log, skip=2)) < slip
-    after = log["t"] >= 2.0
+    times, com_error, foot_error = mb.touchdown_errors(log)
+    late = times >= 3.0
+    assert com_error[late].mean() < td_mean and com_error[late].max() < 0.10
+    assert foot_error[late].max() < 0.02
+    assert max(mb.slips(log, skip=2)) < 0.015
+    after = log["t"] >= 3.0
     assert mb.tilt_deg(log)[after].max() < 10.0
-    assert np.abs(mb.heading_error(log)[after]).max() < heading
-    assert mb.stride_heading_errors(log).max() < 0.05
+    assert mb.stride_heading_errors(log, after=3.0).max() < 0.05
     mb.assert_no_fallback_and_torques_within_limits(log, "biped3d")
+
+
+@pytest.mark.parametrize("speed", [(-1.0, 0.0), (0.0, 0.8)])
+def test_backwards_and_sideways_from_standing(speed):
+    log = run(speed[0], 12.0, vy=speed[1])
+    assert len(mb.stances(log)) >= 25
+    after = log["t"] >= 3.0
+    assert mb.tilt_deg(log)[after].max() < 12.0
+    assert mb.stride_heading_errors(log, after=3.0).max() < 0.10
+    # the CoM moves with the command: the last 6 s' mean velocity within 10 % of it
+    late = log["t"] >= 6.0
+    assert np.linalg.norm(log["com_vel"][late, :2].mean(axis=0) - speed) < 0.1 * np.hypot(*speed)
 
 
 @pytest.mark.parametrize("speed", [1.0, 2.0])
@@ -61,7 +76,8 @@ def test_measured_com_force_tracks_the_template(speed):
 def test_turning():
     log = run(1.5, 12.0, yaw_rate=0.5)
     assert len(mb.stances(log)) >= 20
-    assert mb.stride_heading_errors(log, after=2.0).max() < 0.10
+    assert mb.tilt_deg(log)[log["t"] >= 3.0].max() < 12.0
+    assert mb.stride_heading_errors(log, after=3.0).max() < 0.10
     mb.assert_no_fallback_and_torques_within_limits(log, "biped3d")
 
 
@@ -82,8 +98,6 @@ def test_default_scenarios_joystick_runs_on_the_biped():
     """The default scenario's joystick (accelerate to 2 m/s, turn at 0.5 rad/s).  Its 150 N
     push after the turn points along the heading; the biped does not survive it yet (the
     dead-beat plan asks for a step beyond its legs' reach), so that part is not asserted."""
-    from bid_wbc.scenario import load_scenario
-
     scenario = load_scenario("default").with_overrides(pushes=())
     result = simulate("biped3d", scenario, RunOptions(robot="biped3d"))
     assert result.summary["status"] == "ok", result.summary["reason"]

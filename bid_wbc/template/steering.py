@@ -4,6 +4,16 @@ The joystick gives horizontal velocities (vx, vy) in the heading frame and a yaw
 integrated to a sway-free nominal CoM path and heading, extrapolated along the arc (constant
 commands) to each predicted touch-down time, and offset by Delta x_com,TD along the heading's
 lateral axis towards the side of the touching-down leg (left = +y of the heading frame).
+
+Command shaping (an extension for robots with legs): the paper's joystick takes a new command
+at once, and the dead-beat template then plans the next touch-down for it, a step the paper's
+point mass can take and a multibody robot cannot (biped3d from standing to 2 m/s fell in
+0.42 s).  With ``max_accel`` [m/s^2] and ``max_yaw_accel`` [rad/s^2] set, the commanded
+velocity and yaw rate approach the typed ones at these rates (the velocity as a vector in the
+heading frame), one :meth:`Joystick.integrate` at a time, so no user has to ramp a step.  With
+``time_constant`` [s] too, the velocity's rate is min(max_accel, |v_typed - v| / time_constant):
+the ramp ends in an exponential approach instead of a jump of the acceleration (biped3d from
+standing to 3 m/s: touch-down error 13 cm after a pure 1 m/s^2 ramp's end, 4 cm with 0.5 s).
 """
 from __future__ import annotations
 
@@ -37,29 +47,63 @@ class Joystick:
     """Nominal (sway-free) CoM path and heading driven by joystick commands.
 
     ``pos`` [m] (2,), ``yaw`` [rad]; commands ``vel`` [m/s] (2,, heading frame) and
-    ``yaw_rate`` [rad/s].
+    ``yaw_rate`` [rad/s], the ones the path follows.  ``max_accel`` [m/s^2] and
+    ``max_yaw_accel`` [rad/s^2] (None: a command takes effect at once, as in the paper) bound
+    how fast ``vel`` and ``yaw_rate`` approach the typed command (``target_vel``,
+    ``target_yaw_rate``); ``time_constant`` [s] (None: none) slows the velocity's approach to
+    |target_vel - vel| / time_constant near the target.
     """
 
     pos: np.ndarray = field(default_factory=lambda: np.zeros(2))
     yaw: float = 0.0
     vel: np.ndarray = field(default_factory=lambda: np.zeros(2))
     yaw_rate: float = 0.0
+    max_accel: float | None = None
+    max_yaw_accel: float | None = None
+    time_constant: float | None = None
 
     def __post_init__(self) -> None:
         self.pos = np.array(self.pos, dtype=float).reshape(2)
         self.vel = np.array(self.vel, dtype=float).reshape(2)
+        self.target_vel = self.vel.copy()
+        self.target_yaw_rate = float(self.yaw_rate)
+        for name in ("max_accel", "max_yaw_accel", "time_constant"):
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} = {value!r}: must be > 0 or None")
+
+    @property
+    def shaped(self) -> bool:
+        """Whether commands approach the typed ones at bounded rates."""
+        return self.max_accel is not None or self.max_yaw_accel is not None
 
     def command(self, vel: np.ndarray, yaw_rate: float) -> None:
-        """Set the joystick inputs (heading-frame velocity [m/s], yaw rate [rad/s])."""
-        self.vel[0], self.vel[1] = vel[0], vel[1]
-        self.yaw_rate = float(yaw_rate)
+        """Set the typed joystick inputs (heading-frame velocity [m/s], yaw rate [rad/s]);
+        without shaping they are the commands at once."""
+        self.target_vel[0], self.target_vel[1] = vel[0], vel[1]
+        self.target_yaw_rate = float(yaw_rate)
+        if self.max_accel is None:
+            self.vel[0], self.vel[1] = vel[0], vel[1]
+        if self.max_yaw_accel is None:
+            self.yaw_rate = self.target_yaw_rate
 
     def integrate(self, dt: float) -> None:
-        """Advance the nominal path by ``dt`` [s] at the current commands (exact on the arc)."""
+        """Advance the nominal path by ``dt`` [s] at the current commands (exact on the arc),
+        then move shaped commands towards the typed ones by at most their rate times ``dt``."""
         dx, dy = _arc_displacement(self.yaw, self.vel[0], self.vel[1], self.yaw_rate, dt)
         self.pos[0] += dx
         self.pos[1] += dy
         self.yaw += self.yaw_rate * dt
+        if self.max_accel is not None:
+            step = self.target_vel - self.vel
+            size = math.hypot(step[0], step[1])
+            rate = self.max_accel if self.time_constant is None else \
+                min(self.max_accel, size / self.time_constant)
+            limit = rate * dt
+            self.vel += step if size <= limit else step * (limit / size)
+        if self.max_yaw_accel is not None:
+            limit = self.max_yaw_accel * dt
+            self.yaw_rate += min(max(self.target_yaw_rate - self.yaw_rate, -limit), limit)
 
     def predict(self, horizon: float) -> tuple[np.ndarray, float]:
         """Nominal position (2,) [m] and heading [rad] ``horizon`` seconds ahead, constant commands."""
