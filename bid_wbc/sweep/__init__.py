@@ -3,6 +3,7 @@ pushes, commands and faults, on a local process pool or Dask, into one table.
 
 * :mod:`~bid_wbc.sweep.spec`: the sweep file (TOML) and its runs;
 * :mod:`~bid_wbc.sweep.axes`: what can vary, units, grid and random sampling;
+* :mod:`~bid_wbc.sweep.checks`: what would fail every run, refused before anything is written;
 * :mod:`~bid_wbc.sweep.runner`: one run (push onset, run length, errors as rows);
 * :mod:`~bid_wbc.sweep.metrics`: what is recorded of a run;
 * :mod:`~bid_wbc.sweep.engines`: local process pool and Dask distributed;

@@ -19,11 +19,17 @@ Failures become outcomes with status "error":
   ``distributed.scheduler.allowed-failures``, 3 by default, and may also fail a task that
   was only queued on the dying worker).  The Dask engine relies on the run's own budget
   check: a run stuck inside one C call is not stopped.
+
+Ctrl-C is the sweep's to handle: the local pool's workers ignore SIGINT, and the worker
+processes of ``--dask-local`` are started with SIGINT blocked (they inherit the mask), so a
+Ctrl-C stops the sweep with one line and no worker tracebacks.
 """
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
+import re
 import signal
 import time
 import uuid
@@ -44,6 +50,9 @@ CONNECT_TIMEOUT = "10s"
 MAX_STARTUP_DEATHS = 3
 """Workers that may die before their first task before the pool gives up (an environment in
 which this package cannot be imported would otherwise respawn them forever)."""
+SCHEDULER_ADDRESS = re.compile(r"^(?:(tcp|tls|ws|wss|ucx)://)?(\[[0-9a-fA-F:]+\]|[A-Za-z0-9._-]+)"
+                               r":(\d{1,5})$")
+"""A Dask scheduler address: ``[PROTOCOL://]HOST:PORT`` (tcp by default)."""
 
 
 def default_workers() -> int:
@@ -187,6 +196,36 @@ class LocalEngine:
         return max(0.05, min(left)) if left else 1.0
 
 
+def check_scheduler_address(address) -> str:
+    """``address`` as ``[PROTOCOL://]HOST:PORT`` (protocol tcp, tls, ws, wss or ucx; port 1 to
+    65535), else a ConfigError naming ``--scheduler``."""
+    match = SCHEDULER_ADDRESS.match(address) if isinstance(address, str) else None
+    if match is None or not 1 <= int(match.group(3)) <= 65535:
+        raise ConfigError("--scheduler", address, "a Dask scheduler address "
+                          "[PROTOCOL://]HOST:PORT, e.g. tcp://10.0.0.5:8786 (protocol tcp, tls, "
+                          "ws, wss or ucx; port 1 to 65535)")
+    return address
+
+
+@contextlib.contextmanager
+def _sigint_blocked():
+    """SIGINT blocked in this thread for the block: the threads and processes started in it
+    inherit the mask (a Ctrl-C meanwhile is delivered when the block ends)."""
+    if not hasattr(signal, "pthread_sigmask"):  # pragma: no cover - not POSIX
+        yield
+        return
+    # started now: starting it later in a thread unblocks SIGINT there (CPython's
+    # resource_tracker.ensure_running does SIG_UNBLOCK, not a restore)
+    from multiprocessing import resource_tracker
+
+    resource_tracker.ensure_running()
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
 class DaskEngine:
     """Dask distributed: a running scheduler (``address`` "tcp://HOST:PORT") or a local cluster
     of ``local_workers`` single-threaded worker processes on 127.0.0.1."""
@@ -197,8 +236,11 @@ class DaskEngine:
         if (address is None) == (local_workers is None):
             raise ConfigError("--scheduler", address, "give a scheduler address or "
                               "--dask-local N, not both")
-        if local_workers is not None and local_workers < 1:
+        if local_workers is not None and (isinstance(local_workers, bool) or
+                                          not isinstance(local_workers, int) or local_workers < 1):
             raise ConfigError("--dask-local", local_workers, "an integer >= 1")
+        if address is not None:
+            check_scheduler_address(address)
         self.address, self.local_workers = address, local_workers
 
     def describe(self) -> dict:
@@ -223,13 +265,15 @@ class DaskEngine:
         if self.address is not None:
             try:
                 return Client(self.address, timeout=CONNECT_TIMEOUT), None
-            except OSError as exc:
+            except (OSError, ValueError, TypeError) as exc:
+                reason = " ".join(str(exc).split()) or type(exc).__name__
                 raise ConfigError("--scheduler", self.address,
-                                  f"no Dask scheduler answers there ({exc})") from None
+                                  f"no Dask scheduler answers there ({reason})") from None
         # one task at a time per worker (saturation 1.0), so that a worker's death fails only
-        # the task that killed it; that task is not retried on another worker
+        # the task that killed it; that task is not retried on another worker.  The cluster's
+        # threads and worker processes start with SIGINT blocked: Ctrl-C is this process's.
         with dask.config.set({"distributed.scheduler.allowed-failures": 0,
-                              "distributed.scheduler.worker-saturation": 1.0}):
+                              "distributed.scheduler.worker-saturation": 1.0}), _sigint_blocked():
             cluster = LocalCluster(n_workers=self.local_workers, threads_per_worker=1,
                                    processes=True, host="127.0.0.1", dashboard_address=None,
                                    silence_logs=40)

@@ -1,6 +1,9 @@
 """Plots and a Markdown report of finished sweeps (``bid-wbc sweep-report DIR... --out DOCS``).
 
-For every sweep folder (``results.csv`` + ``sweep.json``):
+Every folder is read and checked before anything is written (:func:`load_sweep_dir`: a
+``sweep.json`` of a sweep that completed, a table with its columns, valid cells, one row a
+run); a section is named after its folder, with its parents' names when two folders have the
+same name (``x/s``, ``y/s``; figures ``x_s_*.png``, ``y_s_*.png``).  For every sweep folder:
 
 * survival maps (PNG heatmaps, one panel per controller side by side): push magnitude x
   direction and magnitude x onset phase, when the sweep varies those axes; a cell is the
@@ -27,7 +30,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from .axes import AXES
-from .results import load_table
+from .results import OUTCOME_COLUMNS, load_table
 
 MAP_PAIRS = (("push_angle", "push_force"), ("push_phase", "push_force"))
 GRID_LIMIT = 16
@@ -37,14 +40,123 @@ DEFAULT_BINS = 8
 
 
 def load_sweep_dir(path: str | Path) -> dict:
-    """``{"name", "path", "rows", "info"}`` of a finished sweep folder."""
+    """``{"name", "path", "rows", "info"}`` of a finished sweep folder, checked: a readable
+    ``sweep.json`` of a sweep that completed (:func:`check_info`) and its table
+    (:func:`~bid_wbc.sweep.results.load_table`: header, cells, run ids) with one row a run of
+    that sweep; any fault is one ConfigError."""
     path = Path(path)
     table, meta = path / "results.csv", path / "sweep.json"
     if not table.is_file() or not meta.is_file():
         raise ConfigError("sweep folder", str(path), "needs results.csv and sweep.json (run "
                           "bid-wbc sweep SPEC --out DIR first)")
-    info = json.loads(meta.read_text(encoding="utf-8"))
-    return {"name": path.name, "path": path, "rows": load_table(table), "info": info}
+    info = read_info(meta)
+    spec = info["spec"]
+    names = ["run_id", "index", "controller", *[a for a in AXES if a in spec["axes"]], "seed",
+             *OUTCOME_COLUMNS]
+    rows = load_table(table, names)
+    _check_rows(rows, info, table)
+    return {"name": path.name, "path": path, "rows": rows, "info": info}
+
+
+def read_info(meta: Path) -> dict:
+    """A ``sweep.json``, parsed and checked (:func:`check_info`)."""
+    raw = meta.read_bytes()
+    try:
+        info = json.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, ValueError) as exc:
+        raise ConfigError("sweep.json", str(meta), f"not readable JSON ({type(exc).__name__}: "
+                          f"{exc}); written by bid-wbc sweep?") from None
+    check_info(info, str(meta))
+    return info
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _is_count(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and value >= 0
+
+
+INFO_FIELDS = (
+    ("spec", dict, "a table"),
+    ("spec.controllers", lambda v: isinstance(v, list) and v and
+     all(isinstance(c, str) and c for c in v), "a list of controller names"),
+    ("spec.robot", str, "a robot name"),
+    ("spec.tracker", str, "a tracker name"),
+    ("spec.run", dict, "a table"),
+    ("spec.run.settle_steps", _is_count, "a whole number"),
+    ("spec.run.max_leg_length", lambda v: v is None or _is_number(v), "a length or null"),
+    ("spec.fixed", lambda v: isinstance(v, dict) and all(k in AXES and _is_number(x)
+                                                         for k, x in v.items()),
+     "a table of axis values"),
+    ("spec.axes", lambda v: isinstance(v, dict) and all(k in AXES for k in v),
+     "a table of the varied axes"),
+    ("spec.sample", dict, "a table"),
+    ("spec.sample.mode", lambda v: v in ("grid", "random"), "grid or random"),
+    ("spec.sample.count", _is_count, "a whole number"),
+    ("spec.sample.seed", _is_count, "a whole number"),
+    ("engine", lambda v: isinstance(v, dict) and v.get("engine") in ("local", "dask"),
+     "a table naming the engine"),
+    ("runs", _is_count, "a whole number"),
+    ("ran", _is_count, "a whole number"),
+    ("timing", lambda v: isinstance(v, dict) and _is_number(v.get("wall_s", 0)),
+     "a table with wall_s"),
+)
+"""What a report reads of ``sweep.json``: (dotted key, type or test, what is allowed)."""
+
+
+def check_info(info, source: str) -> None:
+    """``info`` (a parsed sweep.json) has what a report reads (:data:`INFO_FIELDS`) and is of
+    a sweep that completed."""
+    if not isinstance(info, dict):
+        raise ConfigError("sweep.json", info, "a table; a sweep.json of bid-wbc sweep is one",
+                          source)
+    if info.get("complete", "counts" in info) is not True:
+        raise ConfigError("sweep.json complete", info.get("complete"), "the sweep did not "
+                          "finish (interrupted?): rerun its bid-wbc sweep command to complete it",
+                          source)
+    for key, test, allowed in INFO_FIELDS:
+        value = info
+        for part in key.split("."):
+            value = value.get(part) if isinstance(value, dict) else None
+        ok = isinstance(value, test) if isinstance(test, type) else bool(test(value))
+        if not ok:
+            raise ConfigError(f"sweep.json {key}", value,
+                              f"{allowed}; a sweep.json of bid-wbc sweep has it", source)
+
+
+def _check_rows(rows: list[dict], info: dict, table: Path) -> None:
+    """The table holds one row a run of the sweep (``info["runs"]``), of its controllers."""
+    labels = {Path(c).stem if c.endswith(".toml") else c for c in info["spec"]["controllers"]}
+    for row in rows:
+        if row["controller"] not in labels:
+            raise ConfigError("controller", row["controller"], f"not one of the sweep's "
+                              f"({', '.join(sorted(labels))})", str(table))
+    if len(rows) != info["runs"]:
+        raise ConfigError("results.csv", str(table), f"holds {len(rows)} rows; its sweep.json "
+                          f"says the sweep has {info['runs']} runs (one row a run)")
+
+
+def section_names(paths: list[Path]) -> list[str]:
+    """Distinct section names of sweep folders: each folder's name, with as many of its parent
+    folders' names as it takes to tell folders of the same name apart (``x/s``, ``y/s``).
+    A folder given twice is a ConfigError."""
+    resolved = [Path(p).resolve() for p in paths]
+    for i, path in enumerate(resolved):
+        if path in resolved[:i]:
+            raise ConfigError("DIR", str(paths[i]), "given twice")
+    parts = [p.parts[1:] or (p.name,) for p in resolved]
+    for depth in range(1, max(len(x) for x in parts) + 1):
+        names = ["/".join(x[-depth:]) for x in parts]
+        if len(set(names)) == len(names) and len(set(map(file_stem, names))) == len(names):
+            return names
+    return [f"{name}_{i}" for i, name in enumerate(names)]  # pragma: no cover - odd names
+
+
+def file_stem(name: str) -> str:
+    """The file-name form of a section name (``x/s`` -> ``x_s``)."""
+    return name.replace("/", "_")
 
 
 def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -169,7 +281,7 @@ def plot_map(sweep: dict, x: str, y: str, out: Path) -> Path:
                                 ("ok" if rate[j, i] else "fell"), ha="center", va="center",
                                 fontsize=6)
     fig.colorbar(image, ax=list(axes[0]), label="survival rate")
-    return save_figure(fig, out, f"{sweep['name']}_{y}_{x}.png")
+    return save_figure(fig, out, f"{file_stem(sweep['name'])}_{y}_{x}.png")
 
 
 def plot_curves(sweep: dict, names_axes: list[str], out: Path) -> Path:
@@ -197,7 +309,7 @@ def plot_curves(sweep: dict, names_axes: list[str], out: Path) -> Path:
             ax.set_ylabel("survival rate")
             ax.set_title(name)
     fig.tight_layout()
-    return save_figure(fig, out, f"{sweep['name']}_curves.png")
+    return save_figure(fig, out, f"{file_stem(sweep['name'])}_curves.png")
 
 
 def engine_text(engine: dict) -> str:
@@ -260,6 +372,9 @@ def sweep_section(sweep: dict, img_dir: Path, docs_dir: Path) -> list[str]:
                   + "; ".join(f"{n} x {why}" for why, n in sorted(reasons.items()))]
     lines.append("")
     figures = []
+    if any(x in varied and y in varied for x, y in MAP_PAIRS) or \
+            any(a not in ("push_angle", "push_phase") for a in varied):
+        img_dir.mkdir(parents=True, exist_ok=True)
     for x, y in MAP_PAIRS:
         if x in varied and y in varied:
             figures.append(plot_map(sweep, x, y, img_dir))
@@ -288,9 +403,10 @@ def write_report(sweep_dirs: list[str | Path], docs_dir: str | Path,
                  command: str | None = None) -> Path:
     """Write ``docs_dir/robustness.md`` and its figures; return the Markdown path."""
     docs_dir = Path(docs_dir).resolve()
-    sweeps = [load_sweep_dir(d) for d in sweep_dirs]
+    names = section_names([Path(d) for d in sweep_dirs])
+    sweeps = [{**load_sweep_dir(d), "name": name} for d, name in zip(sweep_dirs, names)]
     img_dir = docs_dir / "img" / "robustness"
-    img_dir.mkdir(parents=True, exist_ok=True)
+    docs_dir.mkdir(parents=True, exist_ok=True)
     lines = ["# Robustness sweeps", "",
              "Generated by `bid-wbc sweep-report` from the tables of `bid-wbc sweep` (see the "
              "README, \"Robustness sweeps\"). Survival rate = runs that did not fall / runs "

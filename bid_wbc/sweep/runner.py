@@ -15,9 +15,10 @@ after_push``; with no push ``t_TD(k) + after_push``).
 
 **Outcome.**  ``status`` is "ok" or "fell" (the loop's, with its reason and ``fall_time``, the
 end of the last tick), or "error" when the run could not be run or finished: a ConfigError (a
-run the loop refuses, such as the Raibert baseline with a floor change, or an unknown
-controller), any exception, the time budget exceeded, or (set by the engine) a worker that
-died.  The budget counts from the start
+run the loop refuses at this point, such as the Raibert baseline with a floor change; what
+would fail every run, such as an unknown controller, is refused before the sweep starts,
+:mod:`bid_wbc.sweep.checks`), any exception, the time budget exceeded, or (set by the engine)
+a worker that died.  The budget counts from the start
 of :func:`execute`: the run and, for the first run of a setting in a worker, its reference
 run.
 """

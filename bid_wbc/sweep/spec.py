@@ -4,8 +4,11 @@
 
     description = "push map at 1 m/s"
     controller = ["paper", "raibert"]   # one name / path or a list: every point runs for each
-    robot = "point_mass_biped"          # [point_mass_biped]
-    tracker = "projection"              # [projection]: the paper's (29), fast; or "qp", "direct"
+                                        # [the shipped controller named after the robot, else paper]
+    robot = "point_mass_biped"          # [point_mass_biped]; a multibody robot (rigid_foot feet,
+                                        # e.g. biped3d) runs in MuJoCo
+    tracker = "projection"              # [projection]: the paper's (29), fast; or "qp", "direct";
+                                        # a multibody robot: "qp" only (its default)
     scenario = "fig8_joystick"          # optional base scenario (joystick, initial state, pushes);
                                         # default: a constant joystick (speed, yaw_rate below)
 
@@ -14,6 +17,7 @@
     after_push = 2.0       # [s] the run goes on this long after the push ends [2.0]
     # duration = 6.0       # [s] a fixed run length instead (optional)
     max_leg_length = 1.5   # [m] the point mass falls when its leg is longer [1.5]; "none": no limit
+                           # (a multibody robot: "none" only, its default)
     time_budget = 60.0     # [s] wall-clock budget of one run [60; --time-budget overrides]
 
     [fixed]                # any axis held for every run (defaults: no perturbation, 1 m/s)
@@ -34,6 +38,7 @@ of its point in the grid (canonical axis order, the last axis fastest) or of its
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 from dataclasses import asdict, dataclass, field
@@ -157,6 +162,59 @@ def _string(data: dict, key: str, default, source: str) -> str | None:
     return value
 
 
+def default_controller(robot: str) -> str:
+    """The controller of a sweep that names none: the shipped controller named after its robot
+    (``biped3d``), else ``paper`` (as ``bid-wbc run`` chooses)."""
+    from ..resources import data_dir
+
+    name = Path(robot).parent.name if robot.endswith("robot.toml") else Path(robot).name
+    try:
+        if name and (data_dir("controllers") / f"{name}.toml").is_file():
+            return name
+    except (OSError, ValueError):
+        pass
+    return "paper"
+
+
+@functools.lru_cache(maxsize=16)
+def is_multibody(robot: str) -> bool:
+    """Whether ``robot`` (a name or path) has ``rigid_foot`` feet, i.e. runs in MuJoCo with the
+    whole-body QP; a robot that does not load is a ConfigError naming ``robot``."""
+    if robot == "point_mass_biped":
+        return False
+    from ..robot import load_robot
+
+    return load_robot(robot).contact_model == "rigid_foot"
+
+
+def _tracker(data: dict, robot: str, multibody: bool, source: str) -> str:
+    """``tracker``: [projection] for the point mass; a multibody robot runs the QP only [qp]."""
+    tracker = _string(data, "tracker", "qp" if multibody else "projection", source)
+    if tracker not in TRACKERS:
+        raise ConfigError("tracker", tracker, f"one of {', '.join(TRACKERS)}", source)
+    if multibody and tracker != "qp":
+        raise ConfigError("tracker", tracker, f"robot {robot!r} is a multibody robot (rigid_foot "
+                          "feet, MuJoCo): it runs with the whole-body QP only, \"qp\" (its "
+                          "default: leave tracker out)", source)
+    return tracker
+
+
+def _leg_limit(run: dict, robot: str, multibody: bool, source: str) -> float | None:
+    """``run.max_leg_length`` [m]: [1.5] for the point mass, "none" for no limit; a multibody
+    robot's legs have their length [none]."""
+    leg = run.get("max_leg_length", "none" if multibody else 1.5)
+    if leg == "none":
+        return None
+    if isinstance(leg, str):
+        raise ConfigError("run.max_leg_length", leg, 'a length > 0 [m] or "none"', source)
+    leg = finite_float(leg, "run.max_leg_length", source, minimum=0.0, strict_min=True)
+    if multibody:
+        raise ConfigError("run.max_leg_length", leg, f"a point-mass limit; robot {robot!r} is a "
+                          "multibody robot whose legs have their length: \"none\" (its default: "
+                          "leave max_leg_length out)", source)
+    return leg
+
+
 def _resolved(value: str, base: Path) -> str:
     """A name stays a name; a relative ``.toml`` path is taken relative to the sweep file."""
     path = Path(value)
@@ -170,7 +228,10 @@ def sweep_from_dict(data: dict, source: str, base_dir: Path | None = None) -> Sw
     base_dir = base_dir or Path(".")
     check_keys(data, {"description", "controller", "robot", "tracker", "scenario", "run", "fixed",
                       "axes", "sample"}, "sweep", source)
-    raw = data.get("controller", "paper")
+    robot = _resolved(_string(data, "robot", "point_mass_biped", source), base_dir)
+    multibody = is_multibody(robot)
+    tracker = _tracker(data, robot, multibody, source)
+    raw = data.get("controller", default_controller(robot))
     names = raw if isinstance(raw, list) else [raw]
     if not names or not all(isinstance(n, str) and n for n in names):
         raise ConfigError("controller", raw, "a controller name or a list of names", source)
@@ -178,10 +239,6 @@ def sweep_from_dict(data: dict, source: str, base_dir: Path | None = None) -> Sw
     labels = [controller_label(c) for c in controllers]
     if len(set(labels)) != len(labels):
         raise ConfigError("controller", raw, "controllers need distinct names", source)
-    robot = _resolved(_string(data, "robot", "point_mass_biped", source), base_dir)
-    tracker = _string(data, "tracker", "projection", source)
-    if tracker not in TRACKERS:
-        raise ConfigError("tracker", tracker, f"one of {', '.join(TRACKERS)}", source)
     scenario = _string(data, "scenario", None, source)
     scenario = _resolved(scenario, base_dir) if scenario else None
     description = data.get("description", "")
@@ -198,13 +255,7 @@ def sweep_from_dict(data: dict, source: str, base_dir: Path | None = None) -> Sw
     duration = run.get("duration")
     if duration is not None:
         duration = finite_float(duration, "run.duration", source, minimum=0.0, strict_min=True)
-    leg = run.get("max_leg_length", 1.5)
-    if leg == "none":
-        leg = None
-    elif leg is not None:
-        if isinstance(leg, str):
-            raise ConfigError("run.max_leg_length", leg, 'a length > 0 [m] or "none"', source)
-        leg = finite_float(leg, "run.max_leg_length", source, minimum=0.0, strict_min=True)
+    leg = _leg_limit(run, robot, multibody, source)
     budget = finite_float(run.get("time_budget", DEFAULT_TIME_BUDGET), "run.time_budget", source,
                           minimum=0.0, strict_min=True)
     settings = RunSettings(settle, after, duration, leg, budget)
