@@ -18,6 +18,11 @@ def test_wheel_ships_and_finds_the_data(tmp_path):
     for shipped in ["controllers/paper.toml", "robots/point_mass_biped/robot.toml",
                     "robots/point_mass_biped/robot.urdf", "examples/scenarios/default.toml"]:
         assert any(n.endswith("share/bid-wbc/" + shipped) for n in names), shipped
+    # every subpackage of the code is in the wheel (include = ["bid_wbc*"] in pyproject.toml)
+    packages = sorted(init.parent.relative_to(ROOT).as_posix()
+                      for init in (ROOT / "bid_wbc").rglob("__init__.py"))
+    for package in packages:
+        assert f"{package}/__init__.py" in names, package
     # install it into a fresh venv with that venv's own pip (never the running environment's,
     # which would uninstall the developer's editable install); no dependencies are needed: the
     # resource lookup uses only the standard library

@@ -5,7 +5,7 @@ The stones are the path (the joystick gives only the running speed u = |v_joysti
 on stone i (centres c_i, ground z_i) plans as follows:
 
 1. Flight length: the apex height of its flight is chosen so that T_s + T_f = (x_i+1 - x_i) / u
-   (:func:`bid_wbc.template.ground.apex_for_flight_time`): a long gap gets a higher, longer
+   (:func:`apex_for_flight_time`): a long gap gets a higher, longer
    flight; the ground of the apex and of the touch-down are the stones' tops (z_i, z_i+1).
 2. Two-step dead-beat: the next touch-down position chi_TD,2,des of (18) is the one for which
    the *following* stance, planned from the touch-down state this stance leads to and aiming at
@@ -25,9 +25,71 @@ from __future__ import annotations
 import numpy as np
 
 from ..config import TemplateParams
-from .ground import apex_for_flight_time
+from ..errors import NoPlanError
+from .flight import time_to_touchdown, touchdown_height
 from .horizontal import CmpNodes
 from .stance import StanceGround, StancePlan, plan_stance
+from .vertical import plan_vertical
+
+
+APEX_RANGE = 0.5
+"""Stepping stones: the apex may rise up to this much above the touch-down height [m]."""
+
+
+def flight_time_for_apex(params: TemplateParams, z_td: float, zdot_td: float,
+                         ground: StanceGround) -> float:
+    """T_f [s] of the flight after the stance planned from (z_td, zdot_td) for ``ground``
+    (its apex height included): (8)-(17), then (5)-(7)."""
+    g = params.gravity
+    vertical = plan_vertical(z_td, zdot_td, params.stance_time,
+                             ground.apex + ground.apex_height, g)
+    dz_td = touchdown_height(vertical.z_takeoff, vertical.zdot_takeoff, ground.next,
+                             params.touchdown_height, params.apex_td_min, g)
+    return time_to_touchdown(vertical.z_takeoff, vertical.zdot_takeoff, ground.next + dz_td, g)
+
+
+def apex_for_flight_time(params: TemplateParams, z_td: float, zdot_td: float,
+                         ground: StanceGround, flight_time: float) -> float:
+    """The apex height above ``ground.apex`` [m] whose flight lasts ``flight_time`` [s],
+    clamped to Delta z_TD,des + Delta_apex,TD,min ... Delta z_TD,des + :data:`APEX_RANGE`.
+
+    T_f grows with the apex; the root is bracketed and found by regula falsi (Illinois) to
+    1e-7 s, a bisection step wherever the apex is unreachable from this touch-down."""
+    lo = params.touchdown_height + params.apex_td_min
+    hi = params.touchdown_height + APEX_RANGE
+
+    def miss(apex: float) -> float:
+        try:
+            return flight_time_for_apex(params, z_td, zdot_td,
+                                        ground._replace(apex_height=apex)) - flight_time
+        except NoPlanError:
+            return -np.inf  # unreachable from this touch-down: counts as too low
+    f_lo, f_hi = miss(lo), miss(hi)
+    if f_lo >= 0.0:
+        return lo
+    if f_hi <= 0.0:
+        return hi
+    side = 0
+    mid = 0.5 * (lo + hi)
+    for _ in range(40):
+        if np.isfinite(f_lo):
+            mid = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+        else:
+            mid = 0.5 * (lo + hi)
+        f_mid = miss(mid)
+        if abs(f_mid) < 1e-7 or hi - lo < 1e-9:
+            break
+        if f_mid < 0.0:
+            lo, f_lo = mid, f_mid
+            if side == -1:
+                f_hi *= 0.5
+            side = -1
+        else:
+            hi, f_hi = mid, f_mid
+            if side == 1 and np.isfinite(f_lo):
+                f_lo *= 0.5
+            side = 1
+    return mid
 
 
 def nearest_stone(terrain, x: float, y: float) -> int:

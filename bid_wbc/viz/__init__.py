@@ -20,7 +20,8 @@ from .live import LiveView
 from .logio import LogFormatError, check_log, frame_indices, load_log, log_row, validate_log
 from .recording import html_page, record, write_html
 from .replay import replay
-from .scene import NodeState, Scene
+from .nodes import NodeState
+from .scene import Scene
 from .server import ViewerServerError, start_server, stop_server
 from .style import DEFAULT_CAMERA, DEFAULT_LOOK_HEIGHT, Style
 from .window import RecordingWindow

@@ -1,98 +1,28 @@
 """Log -> meshcat ``Animation`` -> one self-contained static HTML file.
 
-The page inlines meshcat's viewer bundle (``meshcat/viewer/dist/main.min.js``, three.js
-included) and the scene as base64 msgpack commands in a JSON ``<script>`` block, decoded
-synchronously at load time; it loads no script, stylesheet or font from anywhere and opens
-offline from ``file://``.  Floats are packed in single precision (about 2 um at 30 m).
+The page (:mod:`bid_wbc.viz.page`) inlines meshcat's viewer bundle
+(``meshcat/viewer/dist/main.min.js``, three.js included) and the scene as base64 msgpack
+commands in a JSON ``<script>`` block, decoded synchronously at load time; it loads no script,
+stylesheet or font from anywhere and opens offline from ``file://``.  Floats are packed in
+single precision (about 2 um at 30 m).
 
 Open ``page.html#t=2.5`` to show the animation paused at t = 2.5 s (used for screenshots).
 """
 from __future__ import annotations
 
-import base64
-import html
-import json
 import os
 import tempfile
 from pathlib import Path
 
 import meshcat
 import numpy as np
-import umsgpack
 from meshcat.animation import Animation
 
 from .logio import check_log, decimate, frame_indices, log_row, log_terrain
+from .page import _VIEWER_JS, pack_command, render_html, viewer_js  # noqa: F401 (re-exported)
 from .scene import Scene, log_bounds
 from .style import DEFAULT_CAMERA, DEFAULT_LOOK_HEIGHT, Style
 from .window import RecordingWindow
-
-_VIEWER_JS = Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
-
-_TEMPLATE = """<!DOCTYPE html>
-<html>
-<head>
-<meta charset="utf-8">
-<title>{title}</title>
-<style>
-body {{ margin: 0; background: #191970; }}
-#meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
-#bid-note {{ position: fixed; top: 8px; left: 8px; padding: 4px 8px; font: 14px sans-serif;
-            color: #fff; background: #b22222; border-radius: 4px; z-index: 10; }}
-</style>
-</head>
-<body>
-{note}<div id="meshcat-pane"></div>
-<script>
-{viewer_js}
-</script>
-<script type="application/json" id="bid-commands">
-{commands}
-</script>
-<script>
-(function () {{
-  var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
-  window.viewer = viewer;
-  var commands = JSON.parse(document.getElementById("bid-commands").textContent);
-  for (var i = 0; i < commands.length; i++) {{
-    var text = atob(commands[i]);
-    var bytes = new Uint8Array(text.length);
-    for (var j = 0; j < text.length; j++) bytes[j] = text.charCodeAt(j);
-    viewer.handle_command_bytearray(bytes);
-  }}
-  var match = /[#&]t=([0-9.eE+-]+)/.exec(window.location.hash);
-  if (match && viewer.animator.actions.length > 0) {{
-    viewer.animator.pause();
-    viewer.animator.seek(parseFloat(match[1]));
-  }}
-}})();
-</script>
-</body>
-</html>
-"""
-
-
-def viewer_js() -> str:
-    """meshcat's viewer bundle, without a source-map reference (nothing else refers outside)."""
-    text = _VIEWER_JS.read_text(encoding="utf-8")
-    lines = [line for line in text.splitlines() if not line.startswith("//# sourceMappingURL=")]
-    return "\n".join(lines)
-
-
-def pack_command(command: dict) -> str:
-    """A lowered meshcat command as base64 msgpack (floats in single precision)."""
-    return base64.b64encode(umsgpack.packb(command, force_float_precision="single")).decode("ascii")
-
-
-def render_html(commands: list[dict], title: str = "bid-wbc", note: str | None = None) -> str:
-    """Self-contained HTML page that replays the lowered meshcat ``commands``; ``note`` (e.g.
-    "fell at t = 2.3 s: ...") is shown in a red box over the view and in the title."""
-    packed = json.dumps([pack_command(c) for c in commands], separators=(",\n", ":"))
-    banner = f'<div id="bid-note">{html.escape(note)}</div>\n' if note else ""
-    if note:
-        title = f"{title}: {note}"
-    return _TEMPLATE.format(title=html.escape(title), viewer_js=viewer_js(), commands=packed,
-                            note=banner)
-
 
 def compress_animation(animation: Animation) -> None:
     """Drop keys inside runs of equal values (exact for linear and step interpolation)."""
@@ -150,6 +80,72 @@ def html_page(log: dict, mass: float, fps: float = 30.0, note: str | None = None
         return render_html([], note=note or "the run has no ticks")
     vis, _, _ = record(log, mass, fps, **kwargs)
     return render_html(vis.window.scene_commands(), note=note)
+
+
+# Sizes of a recording, measured on pages written by `bid-wbc run --html` (meshcat 0.3's viewer
+# bundle, 30 frames/s): a point-mass page grew by 108 kB per simulated second (the default
+# scenario, running and turning; 98 kB on the stepping stones), i.e. 108 bytes per tick at
+# dt = 1 ms; biped3d (21 visual geometries) by 141 kB/s (141 B per 1 ms tick), the G1 (35
+# meshes) by 163 kB/s: about 1.57 kB/s per visual geometry on top of the point-mass scene.  The
+# fixed part is the viewer bundle, 115 kB of scene, about 1.2 kB per visual geometry and the
+# meshes, base64-encoded (4/3 of their files: 19.3 MB for the G1's 14.5 MB of STL).  The frames
+# follow simulated time, so the growth per tick scales with dt.
+HTML_BYTES_PER_SECOND = 108_300.0
+"""Growth of a point-mass page per simulated second [bytes]."""
+HTML_BYTES_PER_SECOND_PER_VISUAL = 1_570.0
+"""Growth per simulated second per visual geometry of a multibody robot [bytes]."""
+HTML_SCENE_BYTES = 115_000.0
+"""Fixed bytes besides the viewer bundle: the scene's objects and first frame."""
+HTML_BYTES_PER_VISUAL = 1_200.0
+"""Fixed bytes per visual geometry of a multibody robot (besides its mesh files)."""
+
+
+def _visual_geometry(robot) -> tuple[int, int]:
+    """(visual geometries, bytes of their mesh files) of a RobotModel's URDF."""
+    import xml.etree.ElementTree as ET
+
+    from ..robot import mesh_package_dirs
+
+    urdf = Path(robot.urdf_path)
+    try:
+        root = ET.parse(urdf).getroot()
+    except (OSError, ET.ParseError):
+        return 0, 0
+    dirs = mesh_package_dirs(urdf)
+    visuals = root.findall("./link/visual")
+    mesh_bytes = 0
+    for mesh in root.findall("./link/visual/geometry/mesh"):
+        name = mesh.get("filename") or ""
+        if name.startswith("package://"):
+            candidates = [d / name[len("package://"):] for d in dirs]
+        elif name.startswith("file://"):
+            candidates = [Path(name[len("file://"):])]
+        else:
+            candidates = [urdf.parent / name]
+        for candidate in candidates:
+            try:
+                mesh_bytes += candidate.stat().st_size
+                break
+            except OSError:
+                continue
+    return len(visuals), mesh_bytes
+
+
+def estimate_html_bytes(ticks: int, dt: float, robot=None, fps: float = 30.0) -> int:
+    """About how large the page of a run of ``ticks`` ticks of ``dt`` seconds will be [bytes]
+    (a run that falls writes less); ``robot``: the multibody robot drawn (a RobotModel, name or
+    robot.toml path), None for the point mass.  From the sizes measured above (within about
+    10 % on the shipped robots and scenarios)."""
+    seconds = max(0, int(ticks)) * float(dt)
+    per_second, fixed = HTML_BYTES_PER_SECOND, _VIEWER_JS.stat().st_size + HTML_SCENE_BYTES
+    if robot is not None:
+        from ..robot import RobotModel, load_robot
+
+        model = robot if isinstance(robot, RobotModel) else load_robot(robot)
+        visuals, mesh_bytes = _visual_geometry(model)
+        per_second += HTML_BYTES_PER_SECOND_PER_VISUAL * visuals
+        fixed += HTML_BYTES_PER_VISUAL * visuals + mesh_bytes * 4 / 3
+    return int(round(fixed + per_second * seconds * fps / 30.0))
 
 
 def write_html(log: dict, path, mass: float, fps: float = 30.0, note: str | None = None,

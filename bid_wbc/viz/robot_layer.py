@@ -3,7 +3,7 @@
 The robot (``bid_wbc.robot.load_robot``) is drawn with :class:`~bid_wbc.viz.urdf.UrdfRobot`
 under the scene root at ``<root>/robot/visuals/<geometry>``, so the followed view's root
 translation moves it with the rest of the scene.  :meth:`RobotLayer.states` turns a
-configuration q into :class:`~bid_wbc.viz.scene.NodeState` entries (one world placement oMg per
+configuration q into :class:`~bid_wbc.viz.nodes.NodeState` entries (one world placement oMg per
 visual geometry, as ``pin.updateGeometryPlacements`` computes it), which the scene sends live or
 into animation frames like its own nodes (only changed transforms are sent live).
 """
@@ -14,7 +14,7 @@ import pinocchio as pin
 
 from ..errors import ConfigError
 from ..robot import RobotModel, load_robot, mesh_package_dirs
-from .scene import NodeState
+from .nodes import NodeState
 from .urdf import UrdfRobot
 
 #: scene key of the robot's subtree

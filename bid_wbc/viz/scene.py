@@ -43,8 +43,6 @@ in world coordinates.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import meshcat.geometry as mg
 import numpy as np
 from meshcat.animation import AnimationFrameVisualizer
@@ -52,21 +50,13 @@ from meshcat.animation import AnimationFrameVisualizer
 from ..errors import ConfigError
 from .camera import set_camera_position
 from .logio import LogFormatError
+from .nodes import NodeState
 from .style import DEFAULT_CAMERA, DEFAULT_LOOK_HEIGHT, Style
 from .transforms import homogeneous, rotation_y_to, rotation_z, segment_pose, translation
 
 LEG_NAMES = ("left", "right")
 TARGET_NAMES = ("next", "second")
 _MIN_SCALE = 1e-6   # three.js cannot decompose a matrix with a zero scale
-
-
-@dataclass(frozen=True)
-class NodeState:
-    """What one node shows at one instant: rigid transform, scale, visibility (None = keep)."""
-
-    transform: np.ndarray | None = None
-    scale: tuple[float, float, float] | None = None
-    visible: bool | None = None
 
 
 def _phong(color: int, **kwargs) -> mg.MeshPhongMaterial:

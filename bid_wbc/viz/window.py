@@ -6,13 +6,15 @@ resulting scene state, the way meshcat's ZMQ server keeps it.  It serves two job
 
 * tests inspect the scene without a browser (``transform(path)``, ``property(path, name)``);
 * :mod:`bid_wbc.viz.recording` turns the recorded scene into a static HTML page
-  (``vis.static_html()`` works and needs no server).
+  (:mod:`bid_wbc.viz.page`; ``vis.static_html()`` works and needs no server).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from .page import render_html
 
 
 @dataclass
@@ -57,7 +59,6 @@ class RecordingWindow:
 
     def get_scene(self) -> str:
         """Static HTML of the current scene (what ``Visualizer.static_html()`` returns)."""
-        from .recording import render_html
         return render_html(self.scene_commands())
 
     def open(self):
