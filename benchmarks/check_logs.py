@@ -1,25 +1,17 @@
-"""Bit-identity check of the closed loop for performance work.
+"""Bit-identity check of the closed loop for refactoring and performance work.
 
     python benchmarks/check_logs.py save DIR      # on the reference code (e.g. branch main)
-    python benchmarks/check_logs.py compare DIR   # on the changed code
+    python benchmarks/check_logs.py compare DIR   # on the changed code: exit 1 if a log differs
     python benchmarks/check_logs.py record DIR    # QP assembly: reference problems of each tick
     python benchmarks/check_logs.py replay DIR    # ... rebuilt by the changed code, compared
 
-The runs: biped3d_hop on biped3d (2 s two-foot hop in place), biped3d accelerating 0 -> 1 m/s
-over 2 s then holding to 4 s, G1 hop (2 s), Bolt hop (2 s) and the paper's point mass (3 s of
-the default scenario).
-
-The multibody runs are not bit-reproducible from one process to the next even on the same
-code: ProxQP's first solve after ``init`` of a new problem size (e.g. the first double-support
-tick) differs in the last bits (~1e-11) between processes, depending on the process (heap
-addresses; the OpenMP thread count changes it too), and the runs diverge from there.  Within a
-process every run is reproducible.  Hence ``save`` appends each process's outcome (a hash of
-every log array and the summary) to ``DIR/hashes.jsonl`` (run it in several processes to
-collect the outcomes of the reference code; the first one's logs are kept as ``.npz``) and
-``compare`` requires the outcome of each run to be one of the reference outcomes, and exits
-non-zero otherwise.  ``record`` / ``replay`` check the deterministic part exactly: the QP
-(H, g, A, b, C, l, u) that the whole-body controller builds for the recorded ``(q, v,
-FootCommand)`` of every tick, and the torques it recovers from the recorded solution.
+The runs (:func:`runs`): the paper's point mass with each tracker (QP, projection (29), direct),
+with fault models, on terrain and with a blind floor change, the Raibert baseline; biped3d
+hopping (two-foot and alternating) and running from standing at 2 m/s; the G1 and Bolt hopping.
+A run is a function of its inputs (tests/test_reproducible.py), so ``compare`` asks for every
+log array and the summary to be the reference's, bit for bit.  ``record`` / ``replay`` check
+the QP (H, g, A, b, C, l, u) that the whole-body controller builds for the recorded ``(q, v,
+FootCommand)`` of every tick of the multibody runs.
 """
 from __future__ import annotations
 
@@ -43,15 +35,39 @@ def _hop(duration: float) -> Scenario:
 
 def runs() -> dict:
     """name -> (controller, scenario, options) of every checked run."""
+    from bid_wbc.sim.faults import Faults
+
     ramp = JoystickSchedule(np.array([[0.0, 0.0, 0.0, 0.0], [2.0, 1.0, 0.0, 0.0],
                                       [4.0, 1.0, 0.0, 0.0]]), "linear")
+    default = load_scenario("default").with_overrides(duration=3.0)
+    running = default.with_overrides(joystick=JoystickSchedule.constant(2.0, 0.0, 0.0),
+                                     pushes=(), name="constant")
+    faults = Faults(com_pos_noise=0.002, com_vel_noise=0.02, com_vel_bias=(0.05, 0.0, 0.0),
+                    delay_ticks=2, mass_error=5.0, seed=3)
+    floor = Faults(floor_height=0.05, floor_step=3)
     return {
         "biped3d_hop": ("biped3d_hop", _hop(2.0), RunOptions(robot="biped3d")),
+        "biped3d_alternating_hop": ("biped3d", _hop(2.0), RunOptions(robot="biped3d")),
         "biped3d_ramp": ("biped3d", Scenario(duration=4.0, joystick=ramp, name="ramp"),
                          RunOptions(robot="biped3d")),
+        "biped3d_run_2": ("biped3d", running.with_overrides(duration=4.0),
+                          RunOptions(robot="biped3d")),
         "g1_hop": ("g1", _hop(2.0), RunOptions(robot="g1")),
         "bolt_hop": ("bolt", _hop(2.0), RunOptions(robot="bolt")),
-        "paper": ("paper", load_scenario("default").with_overrides(duration=3.0), RunOptions()),
+        "biped3d_point_hop": ("biped3d_hop", _hop(2.0), RunOptions(robot="biped3d_point")),
+        "paper": ("paper", default, RunOptions()),
+        "paper_projection": ("paper", default, RunOptions(tracker="projection")),
+        "paper_direct": ("paper", default, RunOptions(tracker="direct")),
+        "paper_faults": ("paper", default, RunOptions(faults=faults)),
+        "paper_floor": ("paper", default, RunOptions(tracker="projection", faults=floor)),
+        "paper_stairs": ("paper", load_scenario("stairs_up_down"),
+                         RunOptions(tracker="projection")),
+        "paper_stones": ("paper", load_scenario("stepping_stones"),
+                         RunOptions(tracker="projection")),
+        "raibert": ("raibert", default, RunOptions(tracker="projection")),
+        "paper_plan": ("paper", default, RunOptions(record_plan=True)),
+        "biped3d_faults": ("biped3d", running.with_overrides(duration=2.0),
+                           RunOptions(robot="biped3d", faults=faults, record_plan=True)),
     }
 
 
@@ -85,17 +101,17 @@ def save(directory: Path) -> None:
 
 
 def compare(directory: Path) -> bool:
-    reference: dict[str, set] = {}
+    reference: dict[str, str] = {}
     for line in (directory / "hashes.jsonl").read_text().splitlines():
-        for name, digest in json.loads(line).items():
-            reference.setdefault(name, set()).add(digest)
+        reference.update(json.loads(line))
     same = True
     for name, (controller, scenario, options) in runs().items():
-        digest = _outcome(simulate(controller, scenario, options))
-        known = digest in reference[name]
+        result = simulate(controller, scenario, options)
+        digest = _outcome(result)
+        known = digest == reference.get(name)
         same &= known
-        print(f"{name}: {digest[:12]} {'identical to a reference outcome' if known else 'NEW'} "
-              f"({len(reference[name])} reference outcomes)")
+        print(f"{name}: {result.summary['status']}, {digest[:12]} "
+              f"{'identical' if known else 'DIFFERENT'}")
     return same
 
 
@@ -129,7 +145,7 @@ def _recorded(name: str) -> list:
 def _problems(name: str, ticks: list) -> list:
     """The QP arrays built for every recorded tick by a fresh controller of run ``name``."""
     from bid_wbc.config import load_controller
-    from bid_wbc.pipeline import controller_robot, wbc_settings
+    from bid_wbc.assembly import controller_robot, wbc_settings
     from bid_wbc.robot import load_robot
     from bid_wbc.wbc.multibody import MultibodyController
 

@@ -89,7 +89,7 @@ except ModuleNotFoundError:
              "(/work/tsid-venv/bin/python), see benchmarks/TSID.md")
 
 from bid_wbc.config import load_controller  # noqa: E402
-from bid_wbc.pipeline import wbc_settings  # noqa: E402
+from bid_wbc.assembly import wbc_settings  # noqa: E402
 from bid_wbc.robot import load_robot  # noqa: E402
 from bid_wbc.run import RunOptions, simulate  # noqa: E402
 from bid_wbc.scenario import JoystickSchedule, Scenario  # noqa: E402

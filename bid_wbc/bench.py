@@ -139,7 +139,7 @@ def bench_multibody_tick(samples: int = 300, duration: float = 2.0) -> dict:
     flight, and ``p99_us``: the 99th percentile over all the timed stance ticks.
     """
     from .config import load_controller
-    from .pipeline import wbc_settings
+    from .assembly import wbc_settings
     from .robot import load_robot
     from .wbc.multibody import MultibodyController
 

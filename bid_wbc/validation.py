@@ -92,36 +92,12 @@ def check_max_ticks(value) -> int:
     return value
 
 
-def check_robot_runs(options, controller=None) -> None:
-    """The robot of ``options`` must be one the loop simulates: massless legs on a translation
-    root (the point mass) or ``rigid_foot`` feet on a free-flyer root (MuJoCo; not with the
-    Raibert baseline, which runs on the point mass only).  With the QP
-    (and a ``controller``), its ``[wbc]`` table must be valid (``[wbc.posture]``: joints of
-    the robot, angles within their limits) and its template mass the robot's."""
-    from .pipeline import check_mass, controller_robot, wbc_settings
-    from .robot import load_robot
+def check_robot_runs(options, controller) -> None:
+    """The robot of ``options`` must be one the loop simulates, with a tracker and template it
+    takes (:func:`bid_wbc.assembly.check_combination`, where every such rule is stated)."""
+    from .assembly import check_combination, run_robot
 
-    default = "point_mass_biped"
-    if options.tracker != "qp" and str(options.robot) == default:
-        return  # the point mass without the QP needs no robot description
-    robot = load_robot(options.robot)
-    needs = {"massless_leg_point_foot": "translation", "rigid_foot": "free_flyer"}
-    if robot.contact_model not in needs:
-        raise ConfigError("robot", str(options.robot),
-                          f"contact model {robot.contact_model!r} cannot be simulated: the loop "
-                          "simulates massless legs (the point mass) and rigid_foot robots")
-    if robot.root_joint != needs[robot.contact_model]:
-        raise ConfigError("robot", str(options.robot),
-                          f"root_joint {robot.root_joint!r} cannot be simulated with contact "
-                          f"model {robot.contact_model!r}: it needs root_joint = "
-                          f"{needs[robot.contact_model]!r}")
-    if controller is not None and controller.kind != "bid" and robot.contact_model == "rigid_foot":
-        raise ConfigError("controller", controller.name,
-                          f"the Raibert baseline runs on the point mass (massless legs) only, not "
-                          f"on robot {robot.name!r}", str(controller.path) if controller.path else None)
-    if controller is not None and options.tracker == "qp":
-        controller_robot(robot, wbc_settings(controller, options.strict_qp), controller)
-        check_mass(controller, robot)
+    check_combination(controller, options, run_robot(options))
 
 
 class Outputs:

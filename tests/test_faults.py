@@ -364,7 +364,7 @@ def test_multibody_plant_mass_and_measurement_error():
 
     from bid_wbc.config import load_controller
     from bid_wbc.robot import load_robot
-    from bid_wbc.run import make_pipeline
+    from bid_wbc.assembly import build_run
     from bid_wbc.sim import MujocoPlant
     from bid_wbc.template import Joystick
 
@@ -375,9 +375,9 @@ def test_multibody_plant_mass_and_measurement_error():
                     com_vel_bias=(0.02, 0.0, 0.0), delay_ticks=2, mass_error=8.0, seed=2)
     scenario = Scenario(duration=0.06, joystick=JoystickSchedule.constant(0.0, 0.0, 0.0))
     com = np.array([0.0, 0.0, 1.1])
-    _, pipeline = make_pipeline(load_controller("biped3d"), scenario, RunOptions(robot="biped3d"),
-                                Joystick(pos=com[:2]), com, faults)
-    model = pipeline.plant.model
+    parts = build_run(load_controller("biped3d"), scenario, RunOptions(robot="biped3d"),
+                      Joystick(pos=com[:2]), com, faults)
+    model = parts.plant.model
     np.testing.assert_allclose(model.body_mass, 1.08 * nominal.model.body_mass, rtol=1e-12)
     np.testing.assert_allclose(model.body_inertia, 1.08 * nominal.model.body_inertia, rtol=1e-12)
     assert model.body_subtreemass[0] == pytest.approx(1.08 * robot.mass, rel=1e-9)

@@ -16,16 +16,19 @@ loop.  The fields:
   the plant's floor is ``floor_height`` above the floor the template assumes (0 steps: never);
 * ``seed``: seeds the noise, so a run with faults is reproducible.
 
-How the loop (:func:`bid_wbc.run.simulate`) applies them: the plant and the log's ``com_pos``,
-``com_vel`` stay true; the template and the tracker see the corrupted CoM state, logged as
-``com_pos_meas``, ``com_vel_meas`` in runs with a fault.  Each tick draws six standard normals
+How a run applies them (:mod:`bid_wbc.assembly`; the loop has no fault branch): the
+estimator is wrapped in :class:`bid_wbc.estimation.NoisyEstimator` (the template and the
+tracker see the corrupted CoM state, logged as ``com_pos_meas``, ``com_vel_meas`` in runs with a
+fault; the log's ``com_pos``, ``com_vel`` stay true), the plant in :class:`DelayedPlant`, and
+the plant is built with the mass error and the moving floor.  Each tick draws six standard normals
 (position x, y, z, then velocity x, y, z) when a noise level is > 0, and scales them by the
 levels (so runs with the same seed and different levels share one noise sequence).  The
 floor change moves the point-mass plant's ground (:class:`bid_wbc.sim.ground.PlantGround`);
 the template keeps planning for its own floor.
 
-Runtime pieces: :class:`MeasurementError` (the per-tick CoM offsets) and :class:`DelayLine`
-(the command queue); :func:`merge` (a scenario's faults overridden by a run's).
+Runtime pieces: :class:`MeasurementError` (the per-tick CoM offsets), :class:`DelayLine`
+(the command queue) and :class:`DelayedPlant`; :func:`merge` (a scenario's faults overridden by
+a run's).
 """
 from __future__ import annotations
 
@@ -158,3 +161,18 @@ class DelayLine:
         if k < self.ticks:
             return self._first
         return self._pending.popleft()
+
+
+class DelayedPlant:
+    """A fault model around a plant: it applies each command ``delay.ticks`` ticks late
+    (:class:`DelayLine`); everything else is the plant's own."""
+
+    def __init__(self, plant, delay: DelayLine):
+        self.plant = plant
+        self.delay = delay
+
+    def step(self, command, f_ext: np.ndarray) -> None:
+        self.plant.step(self.delay.push(command), f_ext)
+
+    def __getattr__(self, name):
+        return getattr(self.plant, name)

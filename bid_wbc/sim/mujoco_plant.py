@@ -12,6 +12,8 @@ any of its geoms touched the floor in the last MuJoCo step, and the total ground
 """
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
@@ -21,6 +23,8 @@ from .mujoco_model import StateMap, build_mujoco_model
 from .plant import Measurement
 
 _BAD_QACC = int(mujoco.mjtWarning.mjWARN_BADQACC)
+MAX_TILT = math.radians(60.0)
+"""A torso tilted further than this from upright has fallen [rad]."""
 _last_warning: list[str] = []
 
 
@@ -90,6 +94,7 @@ class MujocoPlant:
         self._contact = np.zeros(2, dtype=bool)
         self._force = np.zeros((2, 3))
         self._force_sum = np.zeros((2, 3))
+        self.applied_command = np.zeros(model.nu)  # the torques of the last step [N m]
         self.reset(q0, v0)
 
     # ------------------------------------------------------------------ Plant protocol
@@ -122,6 +127,7 @@ class MujocoPlant:
     def step(self, command: np.ndarray, f_ext: np.ndarray) -> None:
         """Hold joint torques ``command`` [N m] (Pinocchio's actuated-joint order, clipped to the
         limits) and the world force ``f_ext`` (3,) [N] on the base for one control period."""
+        self.applied_command = command
         np.clip(command, self._ctrl_low, self._ctrl_high, out=self._ctrl)
         self._xfrc[0:3] = f_ext
         self._force_sum[:] = 0.0
@@ -135,6 +141,24 @@ class MujocoPlant:
             # MuJoCo resets the state after a non-finite acceleration: that is no motion
             self.diverged = (f"MuJoCo's integration diverged at t = {self.data.time:.3f} s "
                              f"({_last_warning[0] if _last_warning else 'bad acceleration'})")
+
+    def applied_force(self, measurement: Measurement) -> np.ndarray:
+        """Ground force that acted on the robot during the last step (MuJoCo's contacts) [N]."""
+        return measurement.foot_force.sum(axis=0)
+
+    def fell(self, measurement: Measurement) -> str | None:
+        """A simulation that diverged has fallen; so has a floating base (the torso) tilted
+        more than 60 degrees from upright."""
+        if self.diverged is not None:
+            return self.diverged
+        if self.robot.root_joint != "free_flyer":
+            return None
+        qx, qy, qz, qw = measurement.q[3:7]  # Pinocchio's base quaternion
+        cos_tilt = 1.0 - 2.0 * (qx * qx + qy * qy) / (qx * qx + qy * qy + qz * qz + qw * qw)
+        tilt = math.acos(min(1.0, max(-1.0, cos_tilt)))
+        if tilt > MAX_TILT:
+            return f"torso tilt {math.degrees(tilt):.0f} degrees exceeds 60"
+        return None
 
     # ------------------------------------------------------------------ contacts
     def _accumulate_contacts(self) -> None:

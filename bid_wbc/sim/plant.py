@@ -7,10 +7,13 @@ A plant gives what a real robot's sensors give and takes what a real robot's act
   each foot (for logs and checks, never for the controller's state estimate);
 * :meth:`Plant.step` applies a command (a CoM force [N] for the point mass, joint torques [N m]
   for a multibody robot) and an external world-frame force [N] on the base for one control
-  period.
+  period;
+* :meth:`Plant.fell` says whether the robot has fallen (a reason) after the last step;
+* :meth:`Plant.applied_force` gives the ground force that acted on the robot during the last
+  step [N], and ``applied_command`` the command it applied (a delayed plant's is older).
 
-The template and the tracker never see the simulator: the loop (:mod:`bid_wbc.run`) computes the
-CoM state from ``q``, ``v`` with Pinocchio.
+The template and the tracker never see the simulator: an estimator
+(:mod:`bid_wbc.estimation`) turns the measurement into the CoM state.
 """
 from __future__ import annotations
 
@@ -28,12 +31,15 @@ class Measurement(NamedTuple):
             frame, then the joint velocities).
         foot_contact: (2,) bool, left and right foot touch the ground.
         foot_force: (2, 3) ground force on the left and right foot, world frame [N].
+        feet: (2, 3) foot positions [m] of a plant whose feet are not part of ``q`` (the point
+            mass on terrain), else None.
     """
 
     q: np.ndarray
     v: np.ndarray
     foot_contact: np.ndarray
     foot_force: np.ndarray
+    feet: np.ndarray | None = None
 
 
 class Plant(Protocol):
@@ -44,5 +50,11 @@ class Plant(Protocol):
     def measure(self) -> Measurement:
         """The sensor values at the current time."""
 
-    def step(self, command: np.ndarray, f_ext: np.ndarray) -> None:
+    def step(self, command, f_ext: np.ndarray) -> None:
         """Apply ``command`` and the external force ``f_ext`` (3,) [N] for one period."""
+
+    def fell(self, measurement: Measurement) -> str | None:
+        """Why the robot (measured after the last step) has fallen, or None."""
+
+    def applied_force(self, measurement: Measurement) -> np.ndarray:
+        """Ground force on the robot during the last step (3,) [N] (``measurement``: after it)."""

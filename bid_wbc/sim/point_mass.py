@@ -12,6 +12,7 @@ stance lands on the ground under its reference.
 """
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -38,7 +39,10 @@ class PointMassBiped:
     """
 
     def __init__(self, mass: float, gravity: float, com_pos: np.ndarray, com_vel: np.ndarray,
-                 feet: np.ndarray, dt: float, ground=None):
+                 feet: np.ndarray, dt: float, ground=None, leg_limit: float = math.inf):
+        """``ground``: a :class:`~bid_wbc.sim.ground.PlantGround` (terrain) or None (the flat
+        floor); ``leg_limit`` [m]: on terrain, a stance leg longer than this has fallen (a foot
+        the CoM has run away from)."""
         if not mass > 0:
             raise ConfigError("mass", mass, "must be > 0 [kg]")
         self.mass = float(mass)
@@ -50,6 +54,7 @@ class PointMassBiped:
         self.dt = float(dt)
         self.f_leg = np.zeros(3)
         self.ground = ground
+        self.leg_limit = float(leg_limit)
 
     def measure(self) -> Measurement:
         """CoM position and velocity as (q, v); the stance foot's contact flag and its force."""
@@ -61,7 +66,42 @@ class PointMassBiped:
         foot_force = np.zeros((2, 3))
         if self.stance_leg >= 0:
             foot_force[self.stance_leg] = self.f_leg
-        return Measurement(self.com_pos.copy(), self.com_vel.copy(), contact, foot_force)
+        feet = self.feet.copy() if self.ground is not None else None
+        return Measurement(self.com_pos.copy(), self.com_vel.copy(), contact, foot_force, feet)
+
+    @property
+    def applied_command(self) -> np.ndarray:
+        """The leg force of the last step [N]."""
+        return self.f_leg
+
+    def applied_force(self, measurement: Measurement) -> np.ndarray:
+        """The leg force that acted on the CoM during the last step [N]."""
+        return self.f_leg
+
+    def fell(self, measurement: Measurement) -> str | None:
+        """On terrain: a stance foot down in the void between stepping stones, or a stance leg
+        longer than ``leg_limit``, has fallen.  On the flat floor the paper's point mass never
+        falls here."""
+        ground = self.ground
+        if ground is None or self.stance_leg < 0:
+            return None
+        foot = self.feet[self.stance_leg]
+        if ground.terrain.kind == "stones" and foot[2] <= ground.current.floor + 1e-9:
+            return f"stance foot at ({foot[0]:.3f}, {foot[1]:.3f}) m missed the stones"
+        d = measurement.q[:3] - foot
+        length = math.sqrt(d @ d)
+        if not length <= self.leg_limit:
+            return f"stance leg {length:.3g} m longer than {self.leg_limit:g} m on terrain"
+        return None
+
+    def feet_for(self, foot_refs: np.ndarray, stance_leg: int) -> np.ndarray:
+        """Where the feet are this tick for these references (2, 3) [m]: on the flat floor the
+        references; on terrain where they land (the feet are placed now, as :meth:`step` would
+        place them)."""
+        if self.ground is None:
+            return foot_refs
+        self.place_feet(foot_refs, stance_leg)
+        return self.feet.copy()
 
     def place_feet(self, foot_refs: np.ndarray, stance_leg: int) -> None:
         """Move the massless feet for this tick: the swing feet to their references; a new stance

@@ -1,0 +1,96 @@
+"""Writes one row of the run log (:mod:`bid_wbc.log`) per tick, from the loop's values.
+
+:meth:`LogWriter.before_step` fills what is known before the plant steps (the state, the
+template's and the tracker's commands, the planned CoM path); :meth:`LogWriter.after_step` what
+the step gives (the force that acted, the multibody robot's measured fields).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .estimation import RobotState
+from .log import FAULT_FIELDS, LogBuffer, multibody_fields
+from .templates import TemplateCommand
+from .trackers import TrackerOutput
+
+PLAN_POINTS_PER_SEGMENT = 8
+"""Points per segment of the logged planned CoM path (``com_plan``, five segments)."""
+
+
+class LogWriter:
+    """The log of a run of ``n_ticks`` ticks, with the nominal path of ``joystick``.
+
+    ``robot``: a multibody robot (adds ``q``, ``v``, ``tau``, the feet's contacts and forces) or
+    None; ``faulty``: adds the CoM state the controller saw (``com_pos_meas``,
+    ``com_vel_meas``); ``template`` with ``record_plan``: adds the planned CoM path.
+    """
+
+    def __init__(self, n_ticks: int, joystick, robot=None, faulty: bool = False,
+                 template=None, record_plan: bool = False):
+        fields = multibody_fields(robot.nq, robot.nv, robot.n_actuated) if robot else {}
+        if faulty:
+            fields.update(FAULT_FIELDS)
+        plan_points = 5 * PLAN_POINTS_PER_SEGMENT if record_plan else 0
+        self.buffer = LogBuffer(n_ticks, plan_points, fields)
+        self.arrays = self.buffer.arrays
+        self.multibody = robot is not None
+        self.faulty = faulty
+        self.template = template if record_plan else None
+        self.joystick = joystick
+
+    def before_step(self, k: int, t: float, state: RobotState, command: TemplateCommand,
+                    output: TrackerOutput, typed: tuple[float, float, float],
+                    f_ext: np.ndarray) -> None:
+        """Row ``k`` (time ``t`` [s]) up to the step; ``typed``: the joystick's (vx, vy,
+        yaw rate) as typed."""
+        a = self.arrays
+        joystick = self.joystick
+        a["t"][k] = t
+        a["com_pos"][k] = state.true_com_pos
+        a["com_vel"][k] = state.true_com_vel
+        if self.faulty:
+            a["com_pos_meas"][k] = state.com_pos
+            a["com_vel_meas"][k] = state.com_vel
+        a["phase"][k] = command.phase
+        a["stance_leg"][k] = command.stance_leg
+        a["foot_pos"][k] = output.feet if output.feet is not None else state.true_feet
+        a["f_leg_des"][k] = command.f_leg_des if command.stance_leg >= 0 else 0.0
+        a["f_ext"][k] = f_ext
+        a["foot_targets"][k] = command.foot_targets
+        a["target_legs"][k] = command.target_legs
+        a["joystick_pos"][k] = joystick.pos
+        a["joystick_yaw"][k] = joystick.yaw
+        a["cmd_vel"][k] = typed[:2]
+        a["cmd_yaw_rate"][k] = typed[2]
+        a["t_stance"][k] = command.t_stance
+        a["qp_status"][k] = output.qp_status
+        a["qp_iterations"][k] = output.qp_iterations
+        a["qp_active"][k] = output.qp_active
+        a["f_contact"][k] = output.f_contact
+        a["com_td_target"][k] = command.com_td_target
+        if self.template is not None:
+            a["com_plan"][k] = self.template.planned_path(command, t, state,
+                                                          PLAN_POINTS_PER_SEGMENT)
+
+    def after_step(self, k: int, state: RobotState, output: TrackerOutput, plant,
+                   measured) -> dict[str, np.ndarray]:
+        """The rest of row ``k``: the force that acted during the step, and for a multibody
+        robot its state before the step, the torques the plant applied, the contacts and the
+        measured and planned forces on the feet; ``measured``: the measurement after the step.
+        Returns the row (views)."""
+        a = self.arrays
+        a["f_leg"][k] = plant.applied_force(measured)
+        if self.multibody:
+            before = state.measurement
+            a["q"][k] = before.q
+            a["v"][k] = before.v
+            a["tau"][k] = plant.applied_command
+            a["foot_contact"][k] = before.foot_contact
+            a["foot_force"][k] = measured.foot_force
+            a["foot_force_qp"][k] = output.foot_force
+        self.buffer.size = k + 1
+        return self.buffer.row(k)
+
+    def finish(self) -> dict[str, np.ndarray]:
+        """The filled part of every array."""
+        return self.buffer.finish()

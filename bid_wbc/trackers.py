@@ -1,0 +1,111 @@
+"""Trackers: from the template's command to the plant's, as one :class:`TrackerOutput`.
+
+* :class:`PointMassTracker`: the point mass; its leg force from one of the force laws of
+  :mod:`bid_wbc.tracking` (direct, projection (29), or the whole-body QP on the point-mass
+  model), its massless feet where the template puts them (on terrain, where they land).
+* :class:`MultibodyTracker`: a floating-base robot with feet; the whole-body QP
+  (:class:`~bid_wbc.wbc.multibody.MultibodyController`) gives the joint torques.  It keeps the
+  touch-down bookkeeping: a stance foot becomes a contact of the QP from its own sensed
+  touch-down on.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple, Protocol
+
+import numpy as np
+
+from .estimation import RobotState
+from .sim.point_mass import PointMassCommand
+from .templates import TemplateCommand
+from .tracking import active_bits
+from .wbc.multibody import FootCommand, MultibodyController, SwingReference
+
+
+class TrackerOutput(NamedTuple):
+    """The tracker's answer for one tick.
+
+    Attributes:
+        command: what the plant takes (:class:`~bid_wbc.sim.point_mass.PointMassCommand`, or
+            the joint torques (n_actuated,) [N m]).
+        f_contact: (3,) the contact force the tracker plans on the robot [N].
+        qp_status: :class:`~bid_wbc.wbc.QpStatus` (0: no QP).
+        qp_iterations: the QP's iterations this tick.
+        qp_active: bits of the binding inequality groups (:mod:`bid_wbc.tracking`).
+        foot_force: (2, 3) the QP's force on each foot [N], or None (the point mass).
+        feet: (2, 3) where the feet are during the tick [m] when the tracker places them (the
+            massless feet), else None (the estimator measured them).
+        tau: the joint torques [N m] (empty for the point mass).
+    """
+
+    command: object
+    f_contact: np.ndarray
+    qp_status: int
+    qp_iterations: int
+    qp_active: int
+    foot_force: np.ndarray | None
+    feet: np.ndarray | None
+    tau: np.ndarray
+
+
+class Tracker(Protocol):
+    def command(self, t: float, state: RobotState, command: TemplateCommand) -> TrackerOutput:
+        """The plant's command for the tick at ``t`` [s]."""
+
+
+_EMPTY = np.zeros(0)
+
+
+class PointMassTracker:
+    """The point mass's leg force from ``force_law`` (``track(com_pos, com_vel, stance_foot,
+    f_leg_des)``, :mod:`bid_wbc.tracking`); ``place_feet(foot_refs, stance_leg) -> feet``
+    says where the massless feet are (:meth:`~bid_wbc.sim.point_mass.PointMassBiped.feet_for`)."""
+
+    def __init__(self, force_law, place_feet):
+        self.force_law = force_law
+        self.place_feet = place_feet
+
+    def command(self, t: float, state: RobotState, command: TemplateCommand) -> TrackerOutput:
+        leg = command.stance_leg
+        feet = self.place_feet(command.foot_refs, leg)
+        stance_foot = feet[leg] if leg >= 0 else None
+        tracked = self.force_law.track(state.com_pos, state.com_vel, stance_foot,
+                                       command.f_leg_des)
+        return TrackerOutput(PointMassCommand(tracked.f_leg, feet, leg), tracked.f_leg,
+                             tracked.qp_status, tracked.qp_iterations, tracked.qp_active,
+                             None, feet, _EMPTY)
+
+
+class MultibodyTracker:
+    """Joint torques from the whole-body QP ``controller``, clipped to ``torque_limits`` [N m]
+    (the QP meets them to its tolerance; the actuators never exceed them).  The controller's
+    state must be the estimator's (one Pinocchio evaluation a tick)."""
+
+    def __init__(self, controller: MultibodyController, torque_limits: np.ndarray):
+        self.controller = controller
+        self._high = np.asarray(torque_limits, dtype=float)
+        self._low = -self._high
+        self._touched = np.zeros(2, dtype=bool)
+        self._touch_time = np.zeros(2)
+
+    def command(self, t: float, state: RobotState, command: TemplateCommand) -> TrackerOutput:
+        # a stance foot is a contact of the QP from its own touch-down on (with two feet, the
+        # second may land a few ticks after the first); until then it keeps approaching its
+        # target on the floor
+        if command.t_stance == 0.0:
+            self._touched[:] = False
+        for leg in command.stance_legs:
+            if not self._touched[leg] and (state.foot_contact[leg]
+                                           or len(command.stance_legs) == 1):
+                self._touched[leg] = True
+                self._touch_time[leg] = command.t_stance
+        contacts = tuple(leg for leg in command.stance_legs if self._touched[leg])
+        swing = {leg: SwingReference(command.foot_refs[leg], command.foot_vel[leg],
+                                     command.foot_acc[leg])
+                 for leg in (0, 1) if leg not in contacts}
+        age = command.t_stance - self._touch_time
+        result = self.controller.solve(FootCommand(
+            contacts, command.f_com_des, age, swing, command.heading, command.yaw_rate,
+            swing_heading=command.swing_heading))
+        tau = np.clip(result.tau, self._low, self._high)
+        return TrackerOutput(tau, result.f_contact, int(result.status), result.iterations,
+                             active_bits(result.active), result.foot_force, None, tau)
