@@ -36,13 +36,17 @@ ROOT_JOINTS = {"massless_leg_point_foot": "translation", "rigid_foot": "free_fly
 
 
 class RunParts(NamedTuple):
-    """The pieces of one run: ``robot`` is the multibody robot (None for the point mass)."""
+    """The pieces of one run: ``robot`` is the multibody robot (None for the point mass); the
+    run's ``controller`` and ``scenario`` come along for parts that a user builds from these
+    (``simulate(..., plant=..., template=...)``, docs/extending.md)."""
 
     plant: object
     estimator: object
     template: object
     tracker: object
     robot: object | None
+    controller: ControllerConfig
+    scenario: object
 
 
 def wbc_settings(controller: ControllerConfig, strict: bool):
@@ -137,9 +141,13 @@ def run_terrain(controller: ControllerConfig, scenario, faults: Faults):
 
 
 def build_run(controller: ControllerConfig, scenario, options, joystick, com_pos: np.ndarray,
-              faults: Faults) -> RunParts:
+              faults: Faults, replace: dict | None = None) -> RunParts:
     """The parts of a run that :func:`check_combination` accepted; ``joystick`` is the
-    template's, ``com_pos`` [m] the initial CoM, ``faults`` the run's fault models."""
+    template's, ``com_pos`` [m] the initial CoM, ``faults`` the run's fault models.
+
+    ``replace``: {part name: factory}: each factory gets the parts built so far (a
+    :class:`RunParts`) and returns the part that replaces that one (a plant, estimator, template
+    or tracker of the user's own); the fault models then wrap what results."""
     robot = run_robot(options)
     mass_scale = 1.0 + faults.mass_error / 100.0
     if robot is not None and robot.contact_model == "rigid_foot":
@@ -149,10 +157,17 @@ def build_run(controller: ControllerConfig, scenario, options, joystick, com_pos
         plant, estimator, template, tracker = _point_mass(
             controller, scenario, options, joystick, com_pos, robot, mass_scale, faults)
         robot = None
+    parts = RunParts(plant, estimator, template, tracker, robot, controller, scenario)
+    for name, factory in (replace or {}).items():
+        if name not in ("plant", "estimator", "template", "tracker"):
+            raise ConfigError("replace", name, "one of plant, estimator, template, tracker")
+        parts = parts._replace(**{name: factory(parts)})
     if faults.active:
-        estimator = NoisyEstimator(estimator, MeasurementError(faults))
-        plant = DelayedPlant(plant, DelayLine(faults.delay_ticks, horizon=scenario.n_ticks))
-    return RunParts(plant, estimator, template, tracker, robot)
+        parts = parts._replace(
+            estimator=NoisyEstimator(parts.estimator, MeasurementError(faults)),
+            plant=DelayedPlant(parts.plant, DelayLine(faults.delay_ticks,
+                                                      horizon=scenario.n_ticks)))
+    return parts
 
 
 def _multibody(controller, scenario, options, joystick, com_pos, robot, mass_scale):

@@ -172,8 +172,14 @@ def run_loop(parts, scenario: Scenario, writer: LogWriter, max_leg_length: float
 @np.errstate(over="ignore", invalid="ignore", divide="ignore")  # a diverging run "falls", quietly
 def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | str | None = None,
              options: RunOptions | None = None,
-             on_tick: Callable[[dict[str, np.ndarray]], None] | None = None) -> RunResult:
+             on_tick: Callable[[dict[str, np.ndarray]], None] | None = None, *,
+             plant: Callable | None = None, estimator: Callable | None = None,
+             template: Callable | None = None, tracker: Callable | None = None) -> RunResult:
     """Run the closed loop and return its log and summary.
+
+    ``plant``, ``estimator``, ``template``, ``tracker``: a factory for a part of your own
+    (``docs/extending.md``): it gets the run's default :class:`~bid_wbc.assembly.RunParts`
+    and returns the part that replaces that one.
 
     The parts come from :func:`bid_wbc.assembly.build_run` (the plant, its estimator, the
     template and the tracker, with the run's fault models as wrappers); :func:`run_loop` runs
@@ -213,9 +219,12 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
                         max_yaw_accel=params.command_yaw_accel,
                         time_constant=params.command_time_constant)
     faults = run_faults(scenario, options)
-    parts = build_run(controller, scenario, options, joystick, com_pos, faults)
-    writer = LogWriter(scenario.n_ticks, joystick, parts.robot, faults.active, parts.template,
-                       options.record_plan)
+    replace = {name: factory for name, factory in (("plant", plant), ("estimator", estimator),
+                                                   ("template", template), ("tracker", tracker))
+               if factory is not None}
+    parts = build_run(controller, scenario, options, joystick, com_pos, faults, replace)
+    writer = LogWriter(scenario.n_ticks, parts.template.joystick, parts.robot, faults.active,
+                       parts.template, options.record_plan)
     end = run_loop(parts, scenario, writer, options.max_leg_length, on_tick)
     log = writer.finish()
     if parts.robot is not None:
