@@ -27,7 +27,6 @@ MAX_LINES = 500
 # being split (redesign issue)
 TOO_LONG_FOR_NOW = {
     "bid_wbc/cli.py",
-    "bid_wbc/reproduce/multibody.py",
 }
 
 
