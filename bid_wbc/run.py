@@ -219,10 +219,10 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
                         max_yaw_accel=params.command_yaw_accel,
                         time_constant=params.command_time_constant)
     faults = run_faults(scenario, options)
-    replace = {name: factory for name, factory in (("plant", plant), ("estimator", estimator),
-                                                   ("template", template), ("tracker", tracker))
-               if factory is not None}
-    parts = build_run(controller, scenario, options, joystick, com_pos, faults, replace)
+    factories = {name: factory for name, factory in (("plant", plant), ("estimator", estimator),
+                                                     ("template", template), ("tracker", tracker))
+                 if factory is not None}
+    parts = build_run(controller, scenario, options, joystick, com_pos, faults, factories)
     writer = LogWriter(scenario.n_ticks, parts.template.joystick, parts.robot, faults.active,
                        parts.template, options.record_plan)
     end = run_loop(parts, scenario, writer, options.max_leg_length, on_tick)
