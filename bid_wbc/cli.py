@@ -212,6 +212,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--html", metavar="FILE",
                      help="write a self-contained HTML animation of the run (in an existing folder)")
     run.add_argument("--json", action="store_true", help="print the summary as JSON")
+    run.add_argument("--quiet", action="store_true",
+                     help="no progress line on stderr (shown only on a terminal, once a run "
+                          "takes more than 2 s) and no note of an --html page over 50 MB")
 
     view = sub.add_parser(
         "view", help="replay a saved log in Meshcat (serves until Ctrl-C), or write it as HTML",
@@ -484,6 +487,35 @@ def _run_page(log: dict, mass: float, note: str | None, terrain=None) -> str:
         return render_html([], note=f"{note or 'ok'}; not drawn: {exc}")
 
 
+HTML_NOTE_BYTES = 50_000_000
+"""``--html``: a page estimated larger than this is announced on stderr before the run."""
+
+
+def _html_size_note(html: str, scenario, robot: str) -> None:
+    """One line on stderr when the ``--html`` page will exceed :data:`HTML_NOTE_BYTES`."""
+    from .viz.recording import estimate_html_bytes
+
+    multibody = _robot_mass(robot) is not None
+    size = estimate_html_bytes(scenario.n_ticks, scenario.dt, robot if multibody else None)
+    if size > HTML_NOTE_BYTES:
+        print(f"bid-wbc: --html {html} will be about {size / 1e6:,.0f} MB "
+              f"({scenario.n_ticks * scenario.dt:,.0f} s simulated at 30 frames/s; less if the "
+              "robot falls)", file=sys.stderr, flush=True)
+
+
+def _on_tick(view, progress):
+    """The run's per-tick callback: the live view's and the progress line's (None: neither)."""
+    calls = [c.on_tick for c in (view, progress) if c is not None]
+    if len(calls) <= 1:
+        return calls[0] if calls else None
+    first, second = calls
+
+    def both(row):
+        first(row)
+        second(row)
+    return both
+
+
 def cmd_run(args) -> int:
     """``bid-wbc run``: check everything, run, then write the outputs whole."""
     import numpy as np
@@ -500,13 +532,24 @@ def cmd_run(args) -> int:
                          gait=args.gait, max_ticks=args.max_ticks or MAX_TICKS)
     check_run(controller, scenario, options)
     outputs = Outputs(args.out, args.html)
+    if args.html and not args.quiet:
+        _html_size_note(args.html, scenario, args.robot)
+    progress = None
+    if not args.quiet:
+        from .progress import RunProgress
+
+        progress = RunProgress.for_stream(scenario.n_ticks, scenario.dt, sys.stderr)
     try:
         view = _LazyLiveView(controller.template.mass, scenario.dt, args.robot,
                              scenario.terrain) \
             if args.view else None
         started = time.perf_counter()
-        result = simulate(controller, scenario, options,
-                          on_tick=view.on_tick if view is not None else None)
+        try:
+            result = simulate(controller, scenario, options,
+                              on_tick=_on_tick(view, progress))
+        finally:
+            if progress is not None:
+                progress.close()
         wall = time.perf_counter() - started
         compute = wall - (view.seconds if view is not None else 0.0)
         summary = result.summary
