@@ -208,14 +208,11 @@ def test_sweep_names_are_the_shipped_items(decoys):
 
 
 def test_sweep_with_an_ambiguous_robot_fails_with_the_same_error(decoys):
-    from bid_wbc.run import RunOptions, simulate
+    """The sweep file is refused when it is read (it needs the robot for its defaults)."""
     from bid_wbc.sweep import load_sweep
-    from bid_wbc.sweep.runner import base_scenario
 
     shutil.copytree(ROOT / "robots" / "point_mass_biped", decoys / "bolt")
     spec_path = decoys / "tiny.toml"
     spec_path.write_text('robot = "bolt"\ntracker = "qp"\n[axes]\npush_force = [0.0]\n')
-    task = load_sweep(spec_path).tasks()[0]
     with pytest.raises(ConfigError, match=r"robot = 'bolt': ambiguous: .*write ./bolt"):
-        simulate(task.controller, base_scenario(task, 0.01),
-                 RunOptions(tracker=task.tracker, robot=task.robot))
+        load_sweep(spec_path).tasks()
