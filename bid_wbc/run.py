@@ -26,6 +26,8 @@ from .template import Joystick
 from .validation import MAX_TICKS, check_max_ticks, check_run
 
 TRACKERS = ("qp", "projection", "direct")
+ENGINES = ("mujoco", "drake")
+"""The simulators of a multibody robot (``RunOptions.engine``)."""
 
 
 @dataclass(frozen=True)
@@ -33,7 +35,9 @@ class RunOptions:
     """How the loop runs.
 
     ``tracker``: "qp" (whole-body QP, default), "projection" (29) or "direct" (no projection);
-    ``robot``: robot description (a robot with ``rigid_foot`` feet runs in MuJoCo);
+    ``robot``: robot description (a robot with ``rigid_foot`` feet runs in MuJoCo, or Drake);
+    ``engine``: the simulator of a multibody robot, "mujoco" (default) or "drake" (the
+    ``drake`` extra; :mod:`bid_wbc.sim.drake_plant`);
     ``max_leg_length`` [m]: optional leg-length limit of the point mass (None: unlimited, as in
     the paper); ``record_plan``: log the planned CoM path (``com_plan``) for viewers;
     ``strict_qp``: raise instead of using the QP fallback; ``gait``: overrides the
@@ -52,9 +56,12 @@ class RunOptions:
     gait: str | None = None
     max_ticks: int = MAX_TICKS
     faults: Faults = field(default_factory=Faults)
+    engine: str = "mujoco"
 
     def __post_init__(self) -> None:
         check_max_ticks(self.max_ticks)
+        if self.engine not in ENGINES:
+            raise ConfigError("engine", self.engine, f"one of {', '.join(ENGINES)}")
         if not isinstance(self.faults, Faults):
             raise ConfigError("faults", self.faults, "a bid_wbc.sim.faults.Faults")
         if self.tracker not in TRACKERS:
@@ -78,13 +85,21 @@ class RunResult:
     summary: dict = field(default_factory=dict)
     error: BaseException | None = None
 
-    def save(self, out_dir: str | Path) -> Path:
-        """Write ``out_dir/log.npz`` and ``out_dir/summary.json``."""
+    def save(self, out_dir: str | Path, stage: Callable | None = None) -> Path:
+        """Write ``out_dir/log.npz`` and ``out_dir/summary.json`` (strict JSON).
+
+        ``stage(path, write)``: how to write a file (e.g.
+        :meth:`bid_wbc.validation.Outputs.stage`, which writes beside ``path`` and renames on
+        commit); default: now, the log atomically (:func:`bid_wbc.log.save_log`)."""
         out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        save_log(self.log, out / "log.npz")
-        (out / "summary.json").write_text(json.dumps(self.summary, indent=2, allow_nan=False)
-                                          + "\n")
+        text = json.dumps(self.summary, indent=2, allow_nan=False) + "\n"
+        if stage is None:
+            out.mkdir(parents=True, exist_ok=True)
+            save_log(self.log, out / "log.npz")
+            (out / "summary.json").write_text(text)
+        else:
+            stage(out / "log.npz", lambda handle: np.savez_compressed(handle, **self.log))
+            stage(out / "summary.json", lambda handle: handle.write(text.encode()))
         return out
 
 

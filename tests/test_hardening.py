@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from bid_wbc import cli
+from bid_wbc.cli import run as cli_run
 from bid_wbc.cli import main
 from bid_wbc.config import load_controller
 from bid_wbc.errors import ConfigError
@@ -311,7 +312,7 @@ def build_help(command: str | None = None) -> str:
 def test_9_yaw_rate_keeps_the_scenarios_speed_schedule():
     args = cli.build_parser().parse_args(["run", "--scenario", "fig7_accelerate",
                                           "--yaw-rate", "0.2"])
-    scenario, overrides = cli._scenario_from_args(args)
+    scenario, overrides = cli_run._scenario_from_args(args)
     fig7 = load_scenario("fig7_accelerate")
     for t in (0.0, 2.0, 4.0, 6.0, 9.0):
         vx, vy, yaw = scenario.joystick.at(t)
@@ -456,7 +457,7 @@ def test_13_one_step_is_singular(capsys):
 
 
 def test_13_compute_rate_leaves_the_viewer_out(capsys, monkeypatch):
-    monkeypatch.setattr(cli._LazyLiveView, "_draw", lambda self, row: time.sleep(0.01))
+    monkeypatch.setattr(cli_run._LazyLiveView, "_draw", lambda self, row: time.sleep(0.01))
     status, out, _ = run_cli(["run", "--no-qp", "--duration", "0.05", "--view"], capsys)
     rate = float(re.search(r"computed at ([\d,]+) ticks/s", out).group(1).replace(",", ""))
     assert status == 0 and rate > 500   # with the 0.5 s of "viewer" it would be < 100

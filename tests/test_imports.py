@@ -24,10 +24,6 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "bid_wbc"
 MAX_LINES = 500
 
-# being split (redesign issue)
-TOO_LONG_FOR_NOW = {
-    "bid_wbc/cli.py",
-}
 
 
 def _modules() -> dict[str, Path]:
@@ -114,7 +110,7 @@ def test_no_module_is_too_long():
     for path in sorted(PACKAGE.rglob("*.py")):
         rel = path.relative_to(ROOT).as_posix()
         lines = len(path.read_text(encoding="utf-8").splitlines())
-        if lines > MAX_LINES and rel not in TOO_LONG_FOR_NOW:
+        if lines > MAX_LINES:
             too_long[rel] = lines
     assert not too_long, f"modules over {MAX_LINES} lines: {too_long}"
 

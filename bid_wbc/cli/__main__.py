@@ -1,0 +1,6 @@
+"""``python -m bid_wbc.cli``: the ``bid-wbc`` command."""
+import sys
+
+from . import main
+
+sys.exit(main())
