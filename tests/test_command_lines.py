@@ -406,7 +406,7 @@ viewer, argv = sys.argv[1] == "viewer", sys.argv[2:]
 if viewer:  # no Meshcat server, no browser, no real-time pacing; view's serve loop: Ctrl-C
     import functools, time, types
     import meshcat
-    import bid_wbc.cli, bid_wbc.viz as viz
+    import bid_wbc.cli.view, bid_wbc.viz as viz
 
     def start_server(*args, **kwargs):
         window = viz.RecordingWindow(keep_commands=False)
@@ -419,7 +419,7 @@ if viewer:  # no Meshcat server, no browser, no real-time pacing; view's serve l
     viz.LiveView = functools.partial(viz.LiveView, realtime=False)
     viz.replay = functools.partial(viz.replay, realtime=False)
     clock = {name: getattr(time, name) for name in dir(time) if not name.startswith("_")}
-    bid_wbc.cli.time = types.SimpleNamespace(**dict(clock, sleep=ctrl_c))
+    bid_wbc.cli.view.time = types.SimpleNamespace(**dict(clock, sleep=ctrl_c))
 from bid_wbc.cli import main
 sys.exit(main(argv))
 """
