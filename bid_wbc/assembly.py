@@ -11,7 +11,11 @@ wrappers (:class:`~bid_wbc.estimation.NoisyEstimator`,
   :class:`~bid_wbc.sim.PointMassBiped`, the CoM measured directly, one of the force laws of
   :mod:`bid_wbc.tracking`; BID or the Raibert baseline.
 * A floating-base robot with ``rigid_foot`` feet: MuJoCo (:class:`~bid_wbc.sim.mujoco_plant.
-  MujocoPlant`), Pinocchio's estimate, the whole-body QP; BID.
+  MujocoPlant`) or, with ``RunOptions(engine="drake")``, Drake
+  (:class:`~bid_wbc.sim.drake_plant.DrakePlant`), Pinocchio's estimate, the whole-body QP; BID.
+
+:func:`build_controller` builds the same estimator, template and tracker without a plant (for a
+controller that another simulator drives: :class:`bid_wbc.drake.BidWbcController`).
 """
 from __future__ import annotations
 
@@ -85,16 +89,29 @@ def run_robot(options):
     return load_robot(options.robot)
 
 
-def check_combination(controller: ControllerConfig, options, robot) -> None:
+def check_combination(controller: ControllerConfig, options, robot,
+                      scenario_dt: float | None = None) -> None:
     """Every rule of what runs together; a :class:`ConfigError` naming the field otherwise.
 
-    ``robot``: :func:`run_robot`'s.  The loop simulates massless legs on a translation root
+    ``robot``: :func:`run_robot`'s; ``scenario_dt``: the control period [s], when known (checked
+    against the plant's step).  The loop simulates massless legs on a translation root
     (the point mass: any tracker, BID or Raibert, the alternating gait) and ``rigid_foot``
     feet on a free-flyer root (MuJoCo: the whole-body QP, BID, the legs' own length).  With the
     QP the ``[wbc]`` table must be valid for the robot and the template's mass the robot's.
+    ``options.engine`` "drake" simulates the ``rigid_foot`` robots only, and needs the
+    ``drake`` extra.
     """
     source = str(controller.path) if controller.path else None
     multibody = robot is not None and robot.contact_model == "rigid_foot"
+    engine = getattr(options, "engine", "mujoco")
+    if engine == "drake":
+        if not multibody:
+            raise ConfigError("engine", engine, "Drake simulates the multibody robots with "
+                              f"rigid_foot feet only, not {str(options.robot)!r} (the point "
+                              "mass runs in its own exact simulator)")
+        from .sim.drake_model import require_drake, substeps_per_period
+
+        require_drake("engine", engine)
     if robot is not None:
         if robot.contact_model not in ROOT_JOINTS:
             raise ConfigError("robot", str(options.robot),
@@ -124,6 +141,8 @@ def check_combination(controller: ControllerConfig, options, robot) -> None:
     if robot is not None and options.tracker == "qp":
         controller_robot(robot, wbc_settings(controller, options.strict_qp), controller)
         check_mass(controller, robot)
+    if engine == "drake" and scenario_dt is not None:
+        substeps_per_period(robot, scenario_dt)
 
 
 def run_terrain(controller: ControllerConfig, scenario, faults: Faults):
@@ -170,8 +189,8 @@ def build_run(controller: ControllerConfig, scenario, options, joystick, com_pos
     return parts
 
 
-def _multibody(controller, scenario, options, joystick, com_pos, robot, mass_scale):
-    from .sim.mujoco_plant import MujocoPlant
+def _multibody(controller, scenario, options, joystick, com_pos, robot, mass_scale,
+               with_plant=True):
     from .template import BidPlanner
     from .wbc.multibody import MultibodyController
 
@@ -184,13 +203,37 @@ def _multibody(controller, scenario, options, joystick, com_pos, robot, mass_sca
     v0 = robot.velocity_from_com(scenario.com_vel)
     terrain = scenario.terrain if scenario.terrain is not None \
         and not scenario.terrain.is_flat else None
-    plant = MujocoPlant(robot, scenario.dt, q0, v0, mass_scale=mass_scale, terrain=terrain)
+    plant = None
+    if with_plant and getattr(options, "engine", "mujoco") == "drake":
+        from .sim.drake_plant import DrakePlant
+
+        plant = DrakePlant(robot, scenario.dt, q0, v0, mass_scale=mass_scale, terrain=terrain)
+    elif with_plant:
+        from .sim.mujoco_plant import MujocoPlant
+
+        plant = MujocoPlant(robot, scenario.dt, q0, v0, mass_scale=mass_scale, terrain=terrain)
     wbc.observe(q0, v0)  # the template's first swing starts where the feet are
     planner = BidPlanner(params, scenario.dt, joystick, foot_start=wbc.foot_positions(),
                          terrain=terrain)
     estimator = PinocchioEstimator(wbc.state, robot.foot_frames)
     return plant, estimator, BidTemplate(planner), MultibodyTracker(wbc, robot.torque_limits), \
         robot
+
+
+def build_controller(controller: ControllerConfig, scenario, options, joystick,
+                     com_pos: np.ndarray) -> RunParts:
+    """The estimator, template and tracker of a multibody run, as :func:`build_run` builds them
+    (``plant`` None: another simulator drives them), for a ``rigid_foot`` robot without fault
+    models; the robot's initial state is ``robot.configuration_from_com(com_pos)`` and
+    ``robot.velocity_from_com(scenario.com_vel)`` (``robot``: the parts' robot, with the
+    controller's posture)."""
+    robot = run_robot(options)
+    if robot is None or robot.contact_model != "rigid_foot":
+        raise ConfigError("robot", str(options.robot), "build_controller builds the controller "
+                          "of a multibody robot with rigid_foot feet")
+    _, estimator, template, tracker, robot = _multibody(
+        controller, scenario, options, joystick, com_pos, robot, 1.0, with_plant=False)
+    return RunParts(None, estimator, template, tracker, robot, controller, scenario)
 
 
 def _point_mass(controller, scenario, options, joystick, com_pos, robot, mass_scale, faults):

@@ -47,7 +47,7 @@ def check_run(controller, scenario, options) -> None:
     if scenario.com_pos is not None and scenario.com_pos[2] < params.z_floor:
         raise ConfigError("initial.com_pos", list(scenario.com_pos),
                           f"the CoM must start at or above the floor z = {params.z_floor:g} m")
-    check_robot_runs(options, controller)
+    check_robot_runs(options, controller, scenario.dt)
     check_faults(scenario, options, controller)
 
 
@@ -92,12 +92,13 @@ def check_max_ticks(value) -> int:
     return value
 
 
-def check_robot_runs(options, controller) -> None:
+def check_robot_runs(options, controller, dt: float | None = None) -> None:
     """The robot of ``options`` must be one the loop simulates, with a tracker and template it
-    takes (:func:`bid_wbc.assembly.check_combination`, where every such rule is stated)."""
+    takes (:func:`bid_wbc.assembly.check_combination`, where every such rule is stated);
+    ``dt``: the control period [s] (checked against the Drake plant's step)."""
     from .assembly import check_combination, run_robot
 
-    check_combination(controller, options, run_robot(options))
+    check_combination(controller, options, run_robot(options), dt)
 
 
 class Outputs:

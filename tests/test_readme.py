@@ -38,8 +38,9 @@ def test_quick_start_is_two_commands():
     blocks = re.findall(r"```bash\n(.*?)```", quick, flags=re.S)
     commands = [line for block in blocks for line in block.splitlines() if line.strip()]
     assert len(commands) == 2, commands
-    # the README installs what CI installs (the extras with the test dependencies and robots)
+    # the README installs what CI installs (the extras with the test dependencies, the robots
+    # and the Drake engine)
     ci = (README.parent / ".ci" / "run").read_text()
     extras = re.search(r"pip install -q -e '(\.\[[^\]]*\])'", ci).group(1)
-    assert extras == ".[dev,robots]"
+    assert extras == ".[dev,robots,drake]"
     assert f"pip install -e '{extras}'" in commands[0]

@@ -32,7 +32,7 @@ def test_the_package_is_installed():
 def test_the_extra_is_declared_and_installed_by_ci():
     text = (ROOT / "pyproject.toml").read_text()
     assert 'robots = ["example-robot-data>=6.0"]' in text
-    assert ".[dev,robots]" in (ROOT / ".ci" / "run").read_text()
+    assert ".[dev,robots,drake]" in (ROOT / ".ci" / "run").read_text()
     # nothing of theirs is copied here
     for name in ("g1", "bolt"):
         assert sorted(p.name for p in (ROOT / "robots" / name).iterdir()) == ["robot.toml"]

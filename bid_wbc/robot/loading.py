@@ -4,7 +4,8 @@ Reads and checks every table of ``robot.toml`` (the format is in :mod:`bid_wbc.r
 file (a path, or ``{ package, path }`` found by :mod:`bid_wbc.robot.packages`), checked by
 :mod:`bid_wbc.robot.urdf` and built by Pinocchio (urdfdom's messages captured), the extra
 ``[frames]``, the contact description (:mod:`bid_wbc.robot.contacts`), torque limits, posture,
-``[mujoco]`` (:mod:`bid_wbc.robot.mujoco_settings`), and that the mass matrix is finite and
+``[mujoco]`` (:mod:`bid_wbc.robot.mujoco_settings`), ``[drake]``
+(:mod:`bid_wbc.robot.drake_settings`), and that the mass matrix is finite and
 regular at the neutral configuration.
 """
 from __future__ import annotations
@@ -21,6 +22,7 @@ from ..resources import resolve
 from ..tomlio import check_keys, finite_float, number, read_toml, take_table
 from .contacts import _carrier_link, _contact_points
 from .model import _ROOT_NV, CONTACT_MODELS, LEGS, ROOT_JOINTS, RobotModel, _set_angles
+from .drake_settings import _drake_settings
 from .mujoco_settings import _mujoco_settings
 from .packages import find_package, package_share_dirs
 from .urdf import inspect_urdf
@@ -42,7 +44,7 @@ def load_robot(name_or_path: str | Path = "point_mass_biped") -> RobotModel:
     source = str(toml_path)
     data = read_toml(toml_path)
     check_keys(data, {"description", "urdf", "root_joint", "frames", "contact", "limits",
-                      "posture", "mujoco"}, "robot", source)
+                      "posture", "mujoco", "drake"}, "robot", source)
 
     urdf_name, urdf_path = _urdf_file(data.get("urdf"), toml_path, source)
 
@@ -91,6 +93,8 @@ def load_robot(name_or_path: str | Path = "point_mass_biped") -> RobotModel:
                                    take_table(limits, "torque", source, required=False), source)
     posture = _posture(model, actuated, take_table(data, "posture", source, required=False), source)
     mujoco = _mujoco_settings(take_table(data, "mujoco", source, required=False), source)
+    drake = _drake_settings(take_table(data, "drake", source, required=False), source,
+                            mujoco.friction)
 
     mass, com_neutral = _check_mass_matrix(model, urdf_name, source)
     return RobotModel(name=name, model=model, urdf_path=urdf_path, root_joint=root_joint,
@@ -100,7 +104,7 @@ def load_robot(name_or_path: str | Path = "point_mass_biped") -> RobotModel:
                       com_neutral=com_neutral, toml_path=toml_path,
                       contact_frames=contact_frames, contact_points=contact_points,
                       foot_links=foot_links, root_link=urdf.root,  # type: ignore[arg-type]
-                      posture=posture, mujoco=mujoco)
+                      posture=posture, mujoco=mujoco, drake=drake)
 
 
 

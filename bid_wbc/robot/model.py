@@ -14,6 +14,7 @@ import pinocchio as pin
 
 from ..errors import BidError, ConfigError
 from ..tomlio import finite_float
+from .drake_settings import DrakeSettings
 from .mujoco_settings import MujocoSettings
 
 ROOT_JOINTS = ("translation", "free_flyer", "fixed")
@@ -55,6 +56,8 @@ class RobotModel:
         posture: (nq,) reference configuration: neutral with the ``[posture]`` joint angles, base
             at the origin with identity orientation (None in the constructor: neutral).
         mujoco: the ``[mujoco]`` settings of the MuJoCo plant.
+        drake: the ``[drake]`` settings of the Drake plant (friction resolved: the
+            ``[mujoco]`` one unless the table sets its own).
         com_posture: (3,) CoM position at ``posture`` [m] (computed).
     """
 
@@ -78,6 +81,7 @@ class RobotModel:
     root_link: str = ""
     posture: np.ndarray | None = field(default=None, repr=False)
     mujoco: MujocoSettings = field(default_factory=MujocoSettings)
+    drake: DrakeSettings = field(default_factory=DrakeSettings)
     com_posture: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
