@@ -1,5 +1,5 @@
 """The ``bid-wbc`` command line: ``run``, ``view``, ``bench``, ``reproduce``, ``check-robot``,
-``sweep`` and ``sweep-report``, one module each (``sweep`` holds both sweep commands, ``tools``
+``sweep``, ``sweep-report`` and ``tune``, one module each (``sweep`` holds both sweep commands, ``tools``
 bench, reproduce and check-robot); :mod:`.parser` builds the parser.
 
 The contract (docs/contract.md): every option is checked, and every output path created or
@@ -18,6 +18,7 @@ from .parser import build_parser, join_negative_values, parse_push
 from .run import HTML_NOTE_BYTES, cmd_run
 from .sweep import cmd_sweep, cmd_sweep_report
 from .tools import cmd_bench, cmd_check_robot, cmd_reproduce
+from .tune import cmd_tune
 from .view import cmd_view
 
 __all__ = ["COMMANDS", "EXIT_CODES", "EXIT_FELL", "EXIT_INTERRUPTED", "EXIT_OK", "EXIT_USAGE",
@@ -25,7 +26,8 @@ __all__ = ["COMMANDS", "EXIT_CODES", "EXIT_FELL", "EXIT_INTERRUPTED", "EXIT_OK",
            "parse_push"]
 
 COMMANDS = {"run": cmd_run, "view": cmd_view, "bench": cmd_bench, "reproduce": cmd_reproduce,
-            "check-robot": cmd_check_robot, "sweep": cmd_sweep, "sweep-report": cmd_sweep_report}
+            "check-robot": cmd_check_robot, "sweep": cmd_sweep, "sweep-report": cmd_sweep_report,
+            "tune": cmd_tune}
 
 
 def _error(message: str) -> None:

@@ -154,7 +154,8 @@ def build_parser() -> argparse.ArgumentParser:
                f"default 12 s, no push).\n\n{EXIT_CODES}")
     run.add_argument("--controller", default=None,
                      help="controller name or TOML path [the one named after --robot if "
-                          "shipped (biped3d), else paper]")
+                          "shipped (biped3d), else a tuned one for a multibody robot (bid-wbc "
+                          "tune), else paper]")
     run.add_argument("--scenario", help="scenario name or TOML path [default]")
     run.add_argument("--duration", type=_number("--duration", positive=True),
                      help="override the duration [s]")
@@ -259,6 +260,14 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--retry-errors", action="store_true",
                      help="run again the rows whose status is error")
     swp.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    tune = sub.add_parser("tune", help="write a controller for a multibody robot computed "
+                          "from its model (bid_wbc.tune)", epilog=EXIT_CODES)
+    tune.add_argument("robot", help="robot name (robots/<name>/robot.toml) or a robot.toml path")
+    tune.add_argument("--out", required=True, metavar="FILE.toml",
+                      help="the controller file written (in an existing folder)")
+    tune.add_argument("--gait", choices=GAITS, default="alternating",
+                      help="template.gait of the controller [alternating]")
 
     srep = sub.add_parser("sweep-report", help="survival maps, curves and DOCS/robustness.md "
                           "from sweep folders", epilog=EXIT_CODES)

@@ -110,19 +110,35 @@ class _LazyLiveView:
         self._view.on_tick(row)
 
 
-def _default_controller(args) -> str:
-    """``--controller``, else the shipped controller named after ``--robot``, else "paper"."""
+def _default_controller(args):
+    """``--controller``, else the shipped controller named after ``--robot``, else for a
+    multibody robot (contact model rigid_foot) one tuned in memory (:mod:`bid_wbc.tune`, said
+    on stderr), else "paper".  A name or path, or a loaded ControllerConfig."""
     if args.controller is not None:
         return args.controller
     from ..resources import data_dir
 
     name = Path(str(args.robot)).name
+    if name == "robot.toml":
+        name = Path(str(args.robot)).parent.name
     try:
         if (data_dir("controllers") / f"{name}.toml").is_file():
             return name
     except (OSError, ValueError):
         pass
-    return "paper"
+    from ..robot import load_robot
+
+    robot = load_robot(args.robot)
+    if robot.contact_model != "rigid_foot":
+        return "paper"
+    from ..tune import tuned_controller
+    from .tune import print_warnings
+
+    controller, tuned = tuned_controller(robot, args.gait or "alternating")
+    print(f"bid-wbc: no controller named after robot {robot.name}: using a tuned one (bid-wbc "
+          f"tune {args.robot} --out FILE to keep and edit it)", file=sys.stderr, flush=True)
+    print_warnings(tuned)
+    return controller
 
 
 def _run_page(log: dict, mass: float, note: str | None, terrain=None) -> str:
@@ -169,11 +185,13 @@ def _on_tick(view, progress):
 
 def cmd_run(args) -> int:
     """``bid-wbc run``: check everything, run, then write the outputs whole."""
-    from ..config import load_controller
+    from ..config import ControllerConfig, load_controller
     from ..run import RunOptions, simulate
     from ..validation import MAX_TICKS, Outputs, check_run
 
-    controller = load_controller(_default_controller(args))
+    controller = _default_controller(args)
+    if not isinstance(controller, ControllerConfig):
+        controller = load_controller(controller)
     scenario, overrides = _scenario_from_args(args)
     tracker = "direct" if args.no_projection else ("projection" if args.no_qp else "qp")
     options = RunOptions(tracker=tracker, robot=args.robot, max_leg_length=args.max_leg_length,
