@@ -4,6 +4,7 @@
     python benchmarks/check_logs.py compare DIR   # on the changed code: exit 1 if a log differs
     python benchmarks/check_logs.py record DIR    # QP assembly: reference problems of each tick
     python benchmarks/check_logs.py replay DIR    # ... rebuilt by the changed code, compared
+    ... --compiled off | on                       # the Python whole-body tick / the compiled one
 
 The runs (:func:`runs`): the paper's point mass with each tracker (QP, projection (29), direct),
 with fault models, on terrain and with a blind floor change, the Raibert baseline; biped3d
@@ -188,8 +189,28 @@ def replay(directory: Path) -> bool:
     return same
 
 
+def _select_tick(flag: str) -> None:
+    """``--compiled off``: every controller runs the Python path (the reference); ``on``: the
+    compiled tick (an error if it is not built)."""
+    from bid_wbc.wbc import compiled
+
+    if flag == "off":
+        compiled.use_compiled = lambda setting: False
+    elif flag == "on":
+        if not compiled.AVAILABLE:
+            sys.exit(f"the compiled tick is not available: {compiled.unavailable_reason()}")
+        compiled.use_compiled = lambda setting: True
+    elif flag != "default":
+        sys.exit(f"--compiled {flag}: on, off or default")
+
+
 if __name__ == "__main__":
-    command, folder = sys.argv[1], Path(sys.argv[2])
+    args = sys.argv[1:]
+    if "--compiled" in args:
+        at = args.index("--compiled")
+        _select_tick(args[at + 1])
+        del args[at:at + 2]
+    command, folder = args[0], Path(args[1])
     actions = {"save": save, "compare": compare, "record": record, "replay": replay}
     result = actions[command](folder)
     if command in ("compare", "replay"):

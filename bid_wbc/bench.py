@@ -2,6 +2,11 @@
 paper's point mass and for the multibody biped ``robots/biped3d`` in MuJoCo.
 
 All figures are medians over repeated measurements on one core (the loop is single-threaded).
+The multibody figures come with references measured in the same process and run, interleaved
+pass by pass so that the machine's drift affects both alike: the whole-body tick of the
+compiled path (:mod:`bid_wbc.wbc.compiled`) against the Python path's and, where TSID is
+installed (benchmarks/TSID.md), TSID's; the closed loop against its floor, MuJoCo and Pinocchio
+alone (one ``mj_step`` and one ``computeAllTerms`` per tick on the loop's own motion).
 """
 from __future__ import annotations
 
@@ -135,39 +140,134 @@ def bench_multibody_tick(samples: int = 300, duration: float = 2.0) -> dict:
     order on a controller with that run's settings (warm starts as in the loop) until each kind
     of tick has ``samples`` ticks.
 
-    Returns medians for single support (one foot in stance), double support (two feet) and
-    flight, and ``p99_us``: the 99th percentile over all the timed stance ticks.
+    Both paths are timed, pass by pass in turn: the compiled tick (when it is available) and the
+    Python path (the reference).  Returns medians for single support (one foot in stance), double
+    support (two feet) and flight, and ``p99_us``: the 99th percentile over all the timed stance
+    ticks, for the default path (compiled when available), and the same with ``python_``.
     """
+    from dataclasses import replace
+
     from .config import load_controller
     from .assembly import wbc_settings
     from .robot import load_robot
+    from .wbc import compiled
     from .wbc.multibody import MultibodyController
 
     robot = load_robot(MULTIBODY_ROBOT)
-    replays = []
+    paths = {"python": False}
+    if compiled.AVAILABLE:
+        paths["compiled"] = True
+    replays = {path: [] for path in paths}
     for name, gait in MULTIBODY_RUNS:
         controller = load_controller(name)
-        wbc = MultibodyController(robot, wbc_settings(controller, False),
-                                  controller.template.gravity)
-        replays.append((wbc, multibody_states(name, gait, duration)))
+        settings = wbc_settings(controller, False)
+        ticks = multibody_states(name, gait, duration)
+        for path, flag in paths.items():
+            wbc = MultibodyController(robot, replace(settings, compiled=flag),
+                                      controller.template.gravity)
+            replays[path].append((wbc, ticks))
     clock = time.perf_counter
-    times: dict[int, list[float]] = {0: [], 1: [], 2: []}
-    for wbc, ticks in replays:
-        for q, v, command in ticks[:50]:  # warm up (builders, caches)
-            wbc.observe(q, v)
-            wbc.solve(command)
-    while min(len(t) for t in times.values()) < samples:
-        for wbc, ticks in replays:
-            observe, solve = wbc.observe, wbc.solve
-            for q, v, command in ticks:
-                start = clock()
-                observe(q, v)
-                solve(command)
-                times[len(command.stance_legs)].append((clock() - start) * 1e6)
-    stance = times[1] + times[2]
-    return {"single_us": statistics.median(times[1]), "double_us": statistics.median(times[2]),
-            "flight_us": statistics.median(times[0]),
-            "p99_us": float(np.percentile(stance, 99.0))}
+    times = {path: {0: [], 1: [], 2: []} for path in paths}
+    for path in paths:
+        for wbc, ticks in replays[path]:
+            for q, v, command in ticks[:50]:  # warm up (builders, caches)
+                wbc.observe(q, v)
+                wbc.solve(command)
+    while min(len(t) for t in times["python"].values()) < samples:
+        for path in paths:  # one pass of each path in turn
+            kinds = times[path]
+            for wbc, ticks in replays[path]:
+                observe, solve = wbc.observe, wbc.solve
+                for q, v, command in ticks:
+                    start = clock()
+                    observe(q, v)
+                    solve(command)
+                    kinds[len(command.stance_legs)].append((clock() - start) * 1e6)
+    out = {}
+    for path in paths:
+        kinds = times[path]
+        prefix = "python_" if path == "python" else ""
+        out[prefix + "single_us"] = statistics.median(kinds[1])
+        out[prefix + "double_us"] = statistics.median(kinds[2])
+        out[prefix + "flight_us"] = statistics.median(kinds[0])
+        out[prefix + "p99_us"] = float(np.percentile(kinds[1] + kinds[2], 99.0))
+    if "compiled" not in paths:  # the default path is the Python one
+        out.update({key[len("python_"):]: value for key, value in list(out.items())})
+    out["compiled"] = "compiled" in paths
+    return out
+
+
+def bench_tsid_tick(repeats: int = 3) -> dict | None:
+    """TSID's tick and ours on the same states, robot and task set [us] (single and double
+    support; ``benchmarks/tsid_compare.py``), or None when TSID is not installed (it is not a
+    dependency: benchmarks/TSID.md builds it in a venv of its own) or the script is not beside
+    the package (an installed wheel)."""
+    try:
+        import tsid  # noqa: F401
+    except ImportError:
+        return None
+    import importlib.util
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "tsid_compare.py"
+    if not script.exists():
+        return None
+    spec = importlib.util.spec_from_file_location("tsid_compare", script)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    from .robot import load_robot
+
+    robot = load_robot(module.ROBOT)
+    out = {}
+    for support in ("single", "double"):
+        row = module.compare(support, repeats, robot)
+        out[f"{support}_us"] = row["tsid_us"]
+        out[f"ours_{support}_us"] = row["ours_us"]
+    return out
+
+
+def bench_multibody_floor(repeats: int = 3, duration: float = 2.0) -> dict:
+    """The multibody loop against its floor [ticks/s]: the closed loop of
+    :func:`bench_multibody_loop`, and MuJoCo + Pinocchio alone on the same motion (the loop's
+    torques replayed open loop from its initial state: one control period of ``mj_step`` and
+    one ``pinocchio.computeAllTerms`` on the measured state per tick, nothing else), in turn.
+
+    Returns ``loop_ticks_per_s``, ``floor_ticks_per_s`` (medians) and their ratio."""
+    import mujoco
+    import pinocchio as pin
+
+    from .robot import load_robot
+    from .sim.mujoco_plant import MujocoPlant
+
+    controller, gait = MULTIBODY_RUNS[0]
+    robot = load_robot(MULTIBODY_ROBOT)
+    loop, floor = [], []
+    log = None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = simulate(controller, _hop_scenario(duration),
+                          RunOptions(robot=MULTIBODY_ROBOT, gait=gait))
+        loop.append(result.summary["ticks"] / (time.perf_counter() - start))
+        log = result.log
+        taus = np.array(log["tau"])
+        plant = MujocoPlant(robot, float(log["t"][1] - log["t"][0]), log["q"][0], log["v"][0])
+        model, data, ctrl = plant.model, plant.data, plant._ctrl
+        qpos, qvel, to_pinocchio = data.qpos, data.qvel, plant.state_map.to_pinocchio
+        pin_model = robot.model
+        pin_data = pin_model.createData()
+        q, v = np.zeros(robot.nq), np.zeros(robot.nv)
+        step, all_terms, substeps = mujoco.mj_step, pin.computeAllTerms, plant.substeps
+        start = time.perf_counter()
+        for tau in taus:
+            to_pinocchio(qpos, qvel, q, v)
+            all_terms(pin_model, pin_data, q, v)
+            ctrl[:] = tau
+            for _ in range(substeps):
+                step(model, data)
+        floor.append(len(taus) / (time.perf_counter() - start))
+    loop_rate, floor_rate = statistics.median(loop), statistics.median(floor)
+    return {"loop_ticks_per_s": loop_rate, "floor_ticks_per_s": floor_rate,
+            "loop_over_floor": loop_rate / floor_rate}
 
 
 def bench_multibody_loop(repeats: int = 3, duration: float = 2.0) -> float:
@@ -199,11 +299,21 @@ def run_benchmarks(quick: bool = False) -> dict:
         results["qp_error"] = str(exc)
     try:
         tick = bench_multibody_tick(50 if quick else 300, 0.6 if quick else 2.0)
-        results["mb_wbc_single_us"] = tick["single_us"]
-        results["mb_wbc_double_us"] = tick["double_us"]
-        results["mb_wbc_flight_us"] = tick["flight_us"]
-        results["mb_wbc_p99_us"] = tick["p99_us"]
-        results["mb_loop_ticks_per_s"] = bench_multibody_loop(repeats, 0.6 if quick else 2.0)
+        results["mb_compiled"] = tick["compiled"]
+        for key in ("single", "double", "flight", "p99"):
+            results[f"mb_wbc_{key}_us"] = tick[f"{key}_us"]
+            results[f"mb_wbc_{key}_python_us"] = tick[f"python_{key}_us"]
+            results[f"mb_wbc_{key}_python_over_ours"] = tick[f"python_{key}_us"] / tick[f"{key}_us"]
+        floor = bench_multibody_floor(repeats, 0.6 if quick else 2.0)
+        results["mb_loop_ticks_per_s"] = floor["loop_ticks_per_s"]
+        results["mb_floor_ticks_per_s"] = floor["floor_ticks_per_s"]
+        results["mb_loop_over_floor"] = floor["loop_over_floor"]
+        theirs = bench_tsid_tick(1 if quick else 3)
+        if theirs is not None:
+            for key in ("single", "double"):
+                results[f"mb_tsid_{key}_us"] = theirs[f"{key}_us"]
+                results[f"mb_tsid_{key}_ours_us"] = theirs[f"ours_{key}_us"]
+                results[f"mb_wbc_{key}_over_tsid"] = theirs[f"ours_{key}_us"] / theirs[f"{key}_us"]
     except ImportError as exc:  # MuJoCo missing from a broken install
         results["multibody_error"] = str(exc)
     results["paper_matlab_ticks_per_s"] = 1000.0

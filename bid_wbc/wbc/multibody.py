@@ -38,6 +38,8 @@ import pinocchio as pin
 
 from ..errors import BidError
 from ..robot import LEGS, RobotModel
+from . import compiled as _compiled
+from . import solver as _solver
 from .contacts import FootContact
 from .controller import QpStatus
 from .layout import VariableLayout
@@ -183,6 +185,33 @@ class MultibodyController:
         self._weights: tuple = (None, {})  # (settings, {phase: {weight: value}}), see _phase_weights
         self._last_tau = np.zeros(robot.n_actuated)
         self.last_problem: QpProblem | None = None
+        # the compiled tick ([wbc] compiled, bid_wbc.wbc.compiled): the same tick in C++; the
+        # Python state, tasks and builders above stay for inspection and the strict mode
+        self.compiled = None
+        # a QpSolver replaced in this module (instrumentation, e.g. recording the problems)
+        # is called by the Python path only: it keeps that path
+        instrumented = QpSolver is not _solver.QpSolver
+        if not instrumented and _compiled.use_compiled(s.compiled):
+            self.compiled, frames, self._buffers = _compiled.build_tick(self)
+            self.state = _compiled.CompiledState(self.compiled, state, frames,
+                                                 self._buffers.state)
+            n_act = robot.n_actuated
+            self._outputs = (slice(0, n_act), slice(n_act, n_act + 6),
+                             slice(n_act + 6, n_act + 6 + self.model.nv))
+            self.solver = _compiled.CompiledSolverView(self.compiled)
+            self._last_stance = 0  # bits of the legs in stance at the last solve
+
+    @property
+    def last_problem(self) -> QpProblem | None:
+        """The QP of the last :meth:`solve` (the builder's buffers, overwritten at the next
+        tick); for the compiled tick a copy of the extension's arrays."""
+        if self.compiled is not None and self._last_problem is None and self.solver.n_init:
+            self._last_problem = self._compiled_problem()
+        return self._last_problem
+
+    @last_problem.setter
+    def last_problem(self, problem: QpProblem | None) -> None:
+        self._last_problem = problem
 
     # ------------------------------------------------------------------ per tick
     def observe(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -200,6 +229,8 @@ class MultibodyController:
 
     def solve(self, command: FootCommand) -> MultibodyResult:
         """The torques for this tick (call :meth:`observe` first)."""
+        if self.compiled is not None:
+            return self._solve_compiled(command)
         problem, contacts = self._prepare(command)
         out = self.solver.solve(problem)
         layout = problem.layout
@@ -219,6 +250,57 @@ class MultibodyController:
         return MultibodyResult(self._last_tau.copy(), foot_force, np.zeros(self.model.nv),
                                QpStatus.FALLBACK, out.iterations, frozenset())
 
+    # ------------------------------------------------------------------ the compiled tick
+    def _solve_compiled(self, command: FootCommand) -> MultibodyResult:
+        """:meth:`solve` in the extension (:mod:`bid_wbc.wbc.compiled`)."""
+        f_com_des = np.asarray(command.f_com_des, dtype=float)
+        if f_com_des.shape != (3,) or not math.isfinite(f_com_des @ f_com_des):
+            raise BidError(f"f_com_des = {command.f_com_des!r}: must be 3 finite numbers")
+        stance = 0
+        for leg in command.stance_legs:
+            stance |= 1 << leg
+        inputs = self._buffers.input  # compiled.INPUTS: the layout Tick.solve reads
+        inputs[0:3] = f_com_des
+        inputs[3:5] = command.contact_age
+        inputs[5] = command.heading
+        inputs[6] = command.yaw_rate
+        inputs[7] = math.nan if command.swing_heading is None else command.swing_heading
+        swing = 0
+        for leg, reference in command.swing.items():
+            if not stance & (1 << leg):
+                swing |= 1 << leg
+                start = 8 + 9 * leg
+                inputs[start:start + 3] = reference.position
+                inputs[start + 3:start + 6] = reference.velocity
+                inputs[start + 6:start + 9] = reference.acceleration
+        solved, status, iterations, active = self.compiled.solve(stance, swing)
+        out = self._buffers.output
+        tau_rows, force_rows, vdot_rows = self._outputs
+        tau, foot_force, v_dot = out[tau_rows].copy(), out[force_rows].reshape(2, 3), \
+            out[vdot_rows].copy()
+        foot_force = foot_force.copy()
+        self._last_problem = None
+        self._last_stance = stance
+        if solved:
+            return MultibodyResult(tau, foot_force, v_dot, QpStatus.SOLVED, iterations,
+                                   _compiled.active_names(active))
+        if self.strict:
+            self._prepare(command)  # the Python path's problem of this tick, for the error
+            raise NoSolutionFound(self._last_problem.copy(), status, iterations)
+        return MultibodyResult(tau, foot_force, v_dot, QpStatus.FALLBACK, iterations, frozenset())
+
+    def _compiled_problem(self) -> QpProblem:
+        """The extension's last problem, with the Python builder's layout and labels."""
+        builder = self._builder_for(tuple(self.feet[leg] for leg in (0, 1)
+                                          if self._last_stance & (1 << leg)))
+        H, g, A, b, C, l, u = self.compiled.problem()
+        return QpProblem(H, g, A, b, C, l, u, builder.layout, builder.eq_labels,
+                         builder.in_groups)
+
+    def _state(self) -> WbcState:
+        """The Python state of this tick (the compiled state's reference, updated)."""
+        return self.state if self.compiled is None else self.state.reference()
+
     # ------------------------------------------------------------------ internals
     def _phase_weights(self, phase: str) -> dict[str, float]:
         """Every weight of :data:`~bid_wbc.wbc.settings.WEIGHTS` in ``phase`` ("stance" or
@@ -231,7 +313,7 @@ class MultibodyController:
         return table[phase]
 
     def _prepare(self, command: FootCommand):
-        s, state = self.settings, self.state
+        s, state = self.settings, self._state()
         phase = "stance" if command.stance_legs else "flight"
         weight = self._phase_weights(phase)
         f_com_des = np.asarray(command.f_com_des, dtype=float)
@@ -294,16 +376,19 @@ class MultibodyController:
         self.posture.leg_weight = weight["posture_leg_weight"]
         if self.posture.weight > 0:
             tasks.append(self.posture)
+        builder = self._builder = self._builder_for(contacts)
+        self.last_problem = builder.build(state, tasks, contacts)
+        return self.last_problem, contacts
+
+    def _builder_for(self, contacts) -> QpBuilder:
         key = tuple(c.name for c in contacts)
         builder = self._builders.get(key)
         if builder is None:
             # torques eliminated (as TSID does): x = [v_dot, corner forces]
             layout = VariableLayout(self.model.nv, key, 0, *self._scales,
                                     contact_points=tuple(c.n_points for c in contacts))
-            builder = QpBuilder(layout, contacts, state, self.robot.torque_limits,
+            builder = QpBuilder(layout, contacts, self._state(), self.robot.torque_limits,
                                 eliminated=self.robot.n_actuated)
             self._builders[key] = builder
-        self._builder = builder
-        self.last_problem = builder.build(state, tasks, contacts)
-        return self.last_problem, contacts
+        return builder
 

@@ -2,48 +2,12 @@
 
 All task weights act on residuals normalised by the robot's scale (forces in units of the body
 weight m g, accelerations in units of g), so weights are dimensionless and comparable across
-robots.  Every key is optional; unknown keys and out-of-range values raise
-:class:`bid_wbc.errors.ConfigError` naming ``wbc.<key>``::
-
-    [wbc]
-    w_momentum = 1.0             # linear momentum rate -> F_com,des (the main task)
-    w_angular_momentum = 1e-2    # angular momentum rate -> 0 (free-flyer robots only)
-    w_swing_foot = 1e-1          # swing-foot frame acceleration (PD on position, multibody only)
-    w_posture = 1e-3             # joint acceleration (PD towards the neutral posture)
-    reg_acceleration = 1e-9      # regularisation of v_dot
-    reg_force = 1e-9             # regularisation of the contact forces
-    reg_torque = 1e-9            # regularisation of the joint torques
-    swing_kp = 400.0             # [1/s^2]
-    swing_kd = 40.0              # [1/s]
-    posture_kp = 100.0           # [1/s^2]
-    posture_kd = 20.0            # [1/s]
-    eps_abs = 1e-9               # ProxQP tolerance on the normalised problem (~5e-7 N for 50 kg)
-    max_iter = 200               # ProxQP iterations per tick, warm solve + cold retry (typical: 2-10)
-    # time_limit = 0.002         # wall-clock limit per tick [s] for a real robot's loop: no cold
-    #                            # retry once exceeded (default: none; a simulated run then
-    #                            # depends on the machine's speed)
-    strict = false               # true: raise NoSolutionFound instead of the fallback
-    # mu = 1.0                   # override robot.toml [contact] mu [-]
-    # max_leg_force = 10000.0    # override robot.toml [contact] max_leg_force [N]
-    # --- multibody robots with feet (contact model "rigid_foot")
-    w_torso = 0.0                # torso orientation: angular acceleration PD to the heading
-    torso_kp = 200.0             # [1/s^2]
-    torso_kd = 30.0              # [1/s]
-    angular_momentum_kp = 0.0    # stance: angular momentum rate = I_G (kp e - kd w_err) [1/s^2]
-    angular_momentum_kd = 0.0    # [1/s]   (e: torso orientation error; 0, 0: rate -> 0)
-    contact_damping = 20.0       # stance foot acceleration = -damping * its velocity [1/s]
-    contact_ramp_time = 0.01     # a new contact's force limit ramps from 0 over this [s]
-    torso_yaw_weight = 1.0       # relative weight of the torso task's yaw row
-    torso_yaw_kp = 200.0         # the torso task's gains about the vertical [1/s^2]
-    torso_yaw_kd = 30.0          # [1/s]
-    angular_momentum_yaw_weight = 1.0  # ... of the angular-momentum task's yaw row
-    swing_yaw_weight = 1.0       # ... of the swing foot orientation's yaw row
-    posture_leg_weight = 1.0     # ... of the posture rows of the leg joints (root to a foot)
-    # Per-phase weights: tables [wbc.stance] and [wbc.flight] override any weight (w_*, *_yaw_weight)
-    # in that phase, e.g.  [wbc.flight]  w_torso = 0.01
-    # The posture: a table [wbc.posture] of joint angles [rad] overrides the robot.toml's
-    # [posture.joints] for this controller (the posture task's reference and the initial pose),
-    # e.g.  [wbc.posture]  left_knee_joint = 0.3
+robots.  Every key is optional (its default is the field's in :class:`WbcSettings`); unknown
+keys and out-of-range values raise :class:`bid_wbc.errors.ConfigError` naming ``wbc.<key>``.
+The tables ``[wbc.stance]`` and ``[wbc.flight]`` override the weights of :data:`WEIGHTS` in
+that phase; ``[wbc.posture]`` holds joint angles [rad] over the robot.toml's posture for this
+controller (the posture task's reference and the initial pose).  Every key, with its unit,
+default and meaning: docs/configuration.md.
 """
 from __future__ import annotations
 
@@ -109,6 +73,7 @@ class WbcSettings:
     stance: tuple[tuple[str, float], ...] = ()  # per-phase weight overrides ((name, value), ...)
     flight: tuple[tuple[str, float], ...] = ()
     posture: tuple[tuple[str, float], ...] = ()  # joint angles over robot.toml's [rad]
+    compiled: bool = False  # True: the compiled whole-body tick (bid_wbc.wbc.compiled) when built
 
     def __post_init__(self) -> None:
         for name in _NON_NEGATIVE:
@@ -132,6 +97,8 @@ class WbcSettings:
                          strict_min=True)
         if not isinstance(self.strict, bool):
             raise ConfigError("wbc.strict", self.strict, "must be true or false")
+        if not isinstance(self.compiled, bool):
+            raise ConfigError("wbc.compiled", self.compiled, "must be true or false")
         for name in ("mu", "max_leg_force"):
             value = getattr(self, name)
             if value is not None:
@@ -181,9 +148,10 @@ class WbcSettings:
             elif name == "time_limit":
                 values[name] = number(table, name, "wbc", source, minimum=0.0, maximum=10.0,
                                       strict_min=True)
-            elif name == "strict":
+            elif name in ("strict", "compiled"):
                 if not isinstance(table[name], bool):
-                    raise ConfigError("wbc.strict", table[name], "must be true or false", source)
+                    raise ConfigError(f"wbc.{name}", table[name], "must be true or false",
+                                      source)
                 values[name] = table[name]
             elif name in ("mu", "max_leg_force"):
                 values[name] = number(table, name, "wbc", source, minimum=0.0, strict_min=True)
