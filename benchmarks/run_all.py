@@ -1,9 +1,9 @@
-"""All benchmarks of the README table (the same as ``bid-wbc bench``), repeated to show spread.
+"""All benchmarks of the performance table (docs/performance.md) (the same as ``bid-wbc bench``), repeated to show spread.
 
     python benchmarks/run_all.py [REPEATS]
 
 Prints each figure's median over REPEATS (default 3) runs of ``bid_wbc.bench.run_benchmarks``
-and the range; the README table is filled from this output.
+and the range; docs/performance.md is filled from this output.
 """
 from __future__ import annotations
 

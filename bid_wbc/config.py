@@ -1,29 +1,10 @@
 """Controller configuration: the template's design parameters (and the raw ``[wbc]`` table).
 
-A controller file ``controllers/<name>.toml`` holds::
-
-    [template]
-    mass = 50.0              # m [kg]
-    gravity = 9.81           # g [m/s^2]
-    z_floor = 0.0            # floor height [m]
-    apex_height = 1.1        # Delta z_apex,des [m] (15)
-    touchdown_height = 1.0   # Delta z_TD,des [m] (7)
-    stance_time = 0.15       # T_s [s]
-    sway_offset = 0.06       # Delta x_com,TD [m] (Sec. III-G), <= touchdown_height / 4
-    apex_td_min = 0.05       # Delta_apex,TD,min [m] (7)
-    cmp_nodes = 16           # Gauss-Legendre nodes of the focusing cost (21)-(27)
-    swing_height = 0.15      # lift height of the swing-foot splines [m]
-    first_stance_leg = "left"
-    gait = "alternating"     # or "two_feet": both feet are the stance (multibody robots)
-    foot_spacing = 0.2       # two_feet: lateral distance between the feet [m]
-    min_flight_time = 0.05   # sensed touch-down (multibody): ignored before this flight time [s]
-    replan_stance = false    # replan the rest of each stance every tick (Sec. III-F), see
-                             # bid_wbc.template.replan
-    # command_accel = 1.0    # the joystick's velocity approaches the typed one at <= this [m/s^2]
-    # command_yaw_accel = 2.0  # ... and its yaw rate [rad/s^2] (absent: at once, as in the paper)
-    # command_time_constant = 0.5  # near the typed velocity: rate |v_typed - v| / this [s]
-
-    [wbc]                    # whole-body QP settings, read by bid_wbc.wbc
+A controller file ``controllers/<name>.toml`` holds ``description``, a ``[template]`` table
+(:class:`TemplateParams`, checked by :func:`template_from_table`: ranges in :data:`_FLOAT_KEYS`
+and ``TemplateParams.__post_init__``), an optional ``[wbc]`` table (kept raw here, read by
+:mod:`bid_wbc.wbc.settings`) and, for the Raibert baseline, a ``[raibert]`` table.  Every key,
+with its unit, default and meaning: docs/configuration.md.
 
 A file with a ``[raibert]`` table is a controller of the Raibert baseline
 (:mod:`bid_wbc.baseline`): its ``[template]`` holds only the values shared with BID, see

@@ -1,7 +1,7 @@
 """The run log: preallocated arrays, one row per control tick, saved as ``log.npz``.
 
 Row k holds the state at time t[k] (before that tick's forces act) and the forces applied from
-t[k] to t[k] + dt; SI units, world frame (x forward, y left, z up).  See README "Log and summary".
+t[k] to t[k] + dt; SI units, world frame (x forward, y left, z up).  See docs/log.md.
 """
 from __future__ import annotations
 

@@ -67,7 +67,7 @@ def _same(a: Path, b: Path) -> bool:
 def resolve(kind: str, name_or_path: str | os.PathLike, suffix: str = ".toml") -> Path:
     """Return the file for a shipped name (``paper``) or an explicit path (``./my.toml``).
 
-    The rule (README, "Names and paths"):
+    The rule (docs/contract.md, "Names and paths"):
 
     * a **path** is a ``PathLike`` or text that contains a path separator or ends in ``.toml``
       (``./g1``, ``robots/g1``, ``my.toml``); it names that file, or for robots that folder's

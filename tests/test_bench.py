@@ -1,4 +1,4 @@
-"""``bid-wbc bench --json`` reports every figure of the README table (no timing assertions)."""
+"""``bid-wbc bench --json`` reports every figure of the performance table (docs/performance.md) (no timing assertions)."""
 from __future__ import annotations
 
 import json

@@ -1,4 +1,4 @@
-"""What `bid-wbc run --out/--html` and `bid-wbc view --html` write, as documented in the README."""
+"""What `bid-wbc run --out/--html` and `bid-wbc view --html` write, as documented in docs/log.md."""
 from __future__ import annotations
 
 import json
@@ -9,7 +9,7 @@ import numpy as np
 from bid_wbc.cli import main
 from bid_wbc.log import LOG_FIELDS
 
-DOCUMENTED = {  # README "Log and summary": key -> per-row shape
+DOCUMENTED = {  # docs/log.md: key -> per-row shape
     "t": (), "com_pos": (3,), "com_vel": (3,), "phase": (), "stance_leg": (), "t_stance": (),
     "foot_pos": (2, 3), "f_leg": (3,), "f_leg_des": (3,), "f_ext": (3,), "foot_targets": (2, 3),
     "target_legs": (2,), "joystick_pos": (2,), "joystick_yaw": (), "cmd_vel": (2,),

@@ -1,11 +1,12 @@
 """Every command line the README and docs/*.md show runs, and ends ok.
 
 The lines are read from the documents themselves, so a new one is tested without editing this
-file: every ``bid-wbc`` line of the README's command-line block (the ```bash block under
-"## Command line"), every ``bid-wbc`` line of a ```bash / ```sh block of docs/*.md and every
-inline `bid-wbc ...` span of docs/*.md; a docs line that is a command's name or synopsis, or
-claims no result (robustness.md's regeneration commands), is listed in NOT_RUN with the
-reason.  Each runs as typed, in its own
+file: every ``bid-wbc`` line of the command-line reference (the ```bash block under
+"## Command line" in docs/cli.md), every ``bid-wbc`` line of a ```bash / ```sh block of
+README.md and docs/*.md and every inline `bid-wbc ...` span of README.md and docs/*.md; a
+README or docs line that is a command's name or synopsis, claims no result (robustness.md's
+regeneration commands), or says that it falls, is listed in NOT_RUN with the reason (the
+reference's lines all run).  Each runs as typed, in its own
 temporary folder (the shipped names resolve from any working directory; nothing is written into
 the repository), as ``python -c RUNNER ...`` = ``bid-wbc ...``; exit 1 (the robot fell) or any
 other non-zero status fails its test.
@@ -21,14 +22,13 @@ other non-zero status fails its test.
   stub: ``--view`` and ``view`` without ``--html`` start no Meshcat server and open no browser
   (``start_server`` returns a server-less ``RecordingWindow`` visualizer, the live view and the
   replay do not pace to real time, and the first one-second wait of ``view``'s serve loop is a
-  Ctrl-C, which ends it with exit 0 as the README says).
+  Ctrl-C, which ends it with exit 0 as docs/cli.md says).
 
 The jobs (a line, or a chain of lines that share a folder: a run and the view of its log, a
-sweep and its report) run two at a time, the longest first; a docs line whose run is a README
-line's shares its result.  Measured on the shared 2-core machine, one command alone: a 12 s
-point-mass run 2.5-5 s, biped3d 11 s, the G1 24 s, reproduce --quick 38 s, --multibody --quick
-18 s, --terrain 26 s, the shortened push map and its report 10 s; the file takes about 2.5-3
-minutes on an otherwise idle machine (CPU about 280 s), longer under the other jobs' load.
+sweep and its report) run two at a time, the longest first; a line whose run is another line's
+(a README or docs line that is a reference line) shares its result.  On the shared 2-core
+machine the file took 460 s of CPU (about 4 minutes on an otherwise idle machine); under the
+other jobs' load (load average 5) it took 7.5 minutes, the reproduce lines 70-77 s each.
 """
 from __future__ import annotations
 
@@ -47,6 +47,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
+CLI = ROOT / "docs" / "cli.md"   # the command-line reference
 DOCS = sorted((ROOT / "docs").glob("*.md"))
 WORKERS = 2                      # the machine's cores
 TIMEOUT = 900                    # [s] per command; the longest takes about 40 s
@@ -69,7 +70,7 @@ class Adjust:
 
 
 SAME_RUN = ("the first line's run ('bid-wbc run', as typed: 12 s) with this option, which "
-            "does not change the log (README 'Reproducible'; tests/test_reproducible.py, "
+            "does not change the log (contract.md 'Reproducible'; tests/test_reproducible.py, "
             "tests/test_run_progress.py): 2 s here show the option's own work")
 MULTIBODY_LOG = "run --robot biped3d --controller biped3d --speed 0,0 --duration 1 --out out"
 SHORT_SPECS = ("a shortened sweep file: the shipped examples/sweeps/*.toml written into the "
@@ -112,7 +113,7 @@ ADJUST: dict[str, Adjust] = {
         "as typed with its options (the full measurement, 45 s of both cores, is "
         "tests/test_bench.py's business)"),
     "bid-wbc reproduce --out DIR": Adjust(
-        "the full run takes 85 s (about 1-2 min, README): run with --quick", extra=("--quick",),
+        "the full run takes 85 s (about 1-2 min, cli.md): run with --quick", extra=("--quick",),
         seconds=40),
     "bid-wbc reproduce --multibody --out DIR [--docs docs]": Adjust(
         "the full run took 86 s: run with --quick (--docs docs writes the folder's docs/)",
@@ -130,22 +131,22 @@ ADJUST: dict[str, Adjust] = {
     # docs/*.md
     "bid-wbc reproduce --out /tmp/repro [--quick]": Adjust(
         "the output folder moved into the test's folder (a /tmp/repro left by anyone else "
-        "would be refused); with its --quick it is the README's reproduce line",
+        "would be refused); with its --quick it is the reference's reproduce line",
         replace=(("/tmp/repro", "DIR"),), seconds=40),
     "bid-wbc reproduce --terrain --out /tmp/terrain --docs docs": Adjust(
-        "the output folder moved into the test's folder; then the README's terrain line",
+        "the output folder moved into the test's folder; then the reference's terrain line",
         replace=(("/tmp/terrain", "DIR"),), seconds=27),
     "bid-wbc run --robot g1 --speed 0,0 --html g1.html": Adjust(
-        "the same run as the README's 'run --robot g1 --speed 0,0' (run as typed for its 12 s; "
+        "the same run as the reference's 'run --robot g1 --speed 0,0' (run as typed for its 12 s; "
         "--html does not change the log, tests/test_reproducible.py): 2 s here",
         extra=("--duration", "2"), seconds=10),
     "bid-wbc run --robot g1 --speed 0,0 --yaw-rate 0 --duration 10": Adjust(
-        "the same joystick as the README's 'run --robot g1 --speed 0,0' (yaw rate 0 is its "
+        "the same joystick as the reference's 'run --robot g1 --speed 0,0' (yaw rate 0 is its "
         "default), which runs as typed for 12 s: 2 s here", extra=("--duration", "2"),
         seconds=7),
     "bid-wbc run --scenario stairs_up_down --view": Adjust(
         "opens a Meshcat viewer and waits for a browser: stubbed; its claim is the live "
-        "drawing of the terrain (the whole scenario runs in the README's stairs line, with "
+        "drawing of the terrain (the whole scenario runs in the reference's stairs line, with "
         "the projection; with the QP it ran its 14 s in 8 s of one core, measured once): 4 s, "
         "the first flight of stairs", viewer=True, extra=("--duration", "4")),
     "bid-wbc view out/log.npz": Adjust(
@@ -159,27 +160,85 @@ ADJUST: dict[str, Adjust] = {
         "as typed", seconds=11),
     "bid-wbc run --robot biped3d --controller biped3d_hop --speed 0,0": Adjust(
         "as typed", seconds=11),
+    "bid-wbc run --robot biped3d --controller biped3d --speed 0,0 --view": Adjust(
+        "opens a Meshcat viewer and waits for a browser: stubbed; the same run as the "
+        "reference's 'run --robot biped3d --controller biped3d --speed 0,0', which runs as "
+        "typed: 2 s here", viewer=True, extra=("--duration", "2"), seconds=4),
+    "bid-wbc run --robot biped3d_point --controller biped3d_hop --speed 0,0 --view": Adjust(
+        "opens a Meshcat viewer and waits for a browser: stubbed; the stub's drawing of the "
+        "robot's meshes makes the 12 s run cost 53 s (under load): 4 s here "
+        "(tests/test_multibody_hopping.py holds biped3d_point's hops)", viewer=True,
+        extra=("--duration", "4"), seconds=12),
+    # README.md
+    "bid-wbc run --robot biped3d --speed V,0 --duration 20": Adjust(
+        "V: 1, 2 or 3 m/s (the README's row): run with the fastest, 3 m/s",
+        replace=(("V,0", "3,0"),), seconds=14),
+    "bid-wbc run --robot biped3d --speed -1,0": Adjust("as typed", seconds=8),
+    "bid-wbc run --robot biped3d --speed 0,0.8": Adjust("as typed", seconds=8),
+    "bid-wbc run --robot biped3d --speed 1.5,0 --yaw-rate 0.5": Adjust("as typed", seconds=8),
+    "bid-wbc run --robot biped3d --speed 1,0 --duration 10 --push 0,50,0@5:5.3": Adjust(
+        "as typed", seconds=7),
+    "bid-wbc run --robot bolt --speed 0,0": Adjust("as typed", seconds=10),
+    # docs/sweeps.md
+    "bid-wbc sweep examples/sweeps/push_map.toml --out sweeps/push_map --workers 1": Adjust(
+        SHORT_SPECS, files=("sweep specs",), seconds=12),
+    "bid-wbc sweep examples/sweeps/random_pushes.toml --out sweeps/random --controller paper":
+        Adjust(SHORT_SPECS, files=("sweep specs",), seconds=6),
+    "bid-wbc sweep examples/sweeps/random_pushes.toml --out sweeps/random --dask-local 2": Adjust(
+        SHORT_SPECS + "; a local Dask cluster of two workers", files=("sweep specs",),
+        seconds=12),
+    "bid-wbc sweep-report sweeps/push_map sweeps/random --out docs": Adjust(
+        "reports the two folders that the lines 'sweep examples/sweeps/push_map.toml --out "
+        "sweeps/push_map' and 'sweep examples/sweeps/random_pushes.toml --out sweeps/random "
+        "--controller paper' write, run first in the same folder on the shortened files",
+        setup=("sweep examples/sweeps/push_map.toml --out sweeps/push_map",
+               "sweep examples/sweeps/random_pushes.toml --out sweeps/random --controller paper"),
+        files=("sweep specs",), seconds=18),
 }
 
 ROBUSTNESS = ("robustness.md's commands that regenerate the page: no claim that a run survives "
-              "(a sweep exits 0 whatever its rows say); the README's sweep and sweep-report "
+              "(a sweep exits 0 whatever its rows say); the reference's sweep and sweep-report "
               "lines run the same commands, and the four sweeps and their report, even "
               "shortened, took 80 s of this file's budget")
-NOT_RUN = {  # lines of docs/*.md that claim no result, or name a command
+SWEEP_SYNOPSIS = ("sweeps.md's synopsis of an option (SPEC.toml, DIR: the user's files); what "
+                  "the option does is tests/test_sweep.py's and tests/test_sweep_hardening.py's")
+FALLS = ("the text says that the line falls (exit 1), and why")
+NOT_RUN = {  # lines of the README and docs/*.md that claim no result, name a command, or fall
     "bid-wbc sweep examples/sweeps/push_map.toml --out out/sweeps/push_map": ROBUSTNESS,
     "bid-wbc sweep examples/sweeps/random_pushes.toml --out out/sweeps/random_pushes": ROBUSTNESS,
     "bid-wbc sweep examples/sweeps/faults.toml --out out/sweeps/faults": ROBUSTNESS,
     "bid-wbc sweep examples/sweeps/floor_change.toml --out out/sweeps/floor_change": ROBUSTNESS,
     "bid-wbc sweep-report out/sweeps/push_map out/sweeps/random_pushes out/sweeps/faults "
     "out/sweeps/floor_change --out docs": ROBUSTNESS,
-    "bid-wbc run": "multibody.md names the command (the README's block runs it)",
-    "bid-wbc reproduce": "reproduction.md names the command that generated the page",
+    "bid-wbc run": "the docs name the command (the reference's block runs it)",
+    "bid-wbc reproduce": ("reproduction.md names the command that generated the page, cli.md "
+                          "the command with its options (the reference's block runs it)"),
     "bid-wbc sweep": "robustness.md names the command; its block holds the lines",
     "bid-wbc sweep-report": "robustness.md names the command; its block holds the lines",
     "bid-wbc check-robot ROBOT": "robots.md gives the synopsis (its block runs check-robot g1)",
     "bid-wbc run --robot g1 --controller g1_run": (
-        "robots.md names the controller of a measurement with a ramp scenario it does not "
-        "ship, and says what the line does as typed (falls at 3.6 s)"),
+        FALLS + ": robots.md, the G1 does not run the template's gait yet"),
+    "bid-wbc run --robot biped3d": (
+        FALLS + ": robots.md, the default scenario's 150 N push; "
+        "tests/test_multibody_running.py runs its joystick without the push"),
+    "bid-wbc bench": "performance.md names the command of its table (as 'bench --json' below)",
+    "bid-wbc bench --json": (
+        "performance.md names the measurement behind its table (45 s of both cores); the "
+        "reference's 'bench [--json] [--quick]' runs the command, tests/test_bench.py checks "
+        "that it reports every figure"),
+    "bid-wbc tune ROBOT --out FILE.toml [--gait alternating|two_feet]": (
+        "robots.md gives the synopsis (the reference's block runs 'tune biped3d_point')"),
+    "bid-wbc run --robot ROBOT": (
+        "robots.md's synopsis of a run with a tuned controller (tests/test_tune.py runs one)"),
+    "bid-wbc sweep SPEC.toml --out DIR": SWEEP_SYNOPSIS,
+    "bid-wbc sweep SPEC.toml --out DIR --time-budget 30": SWEEP_SYNOPSIS,
+    "bid-wbc sweep SPEC.toml --out DIR --retry-errors": SWEEP_SYNOPSIS,
+    "bid-wbc sweep SPEC.toml --out DIR --quiet": SWEEP_SYNOPSIS,
+    "bid-wbc sweep-report DIR... --out docs": SWEEP_SYNOPSIS,
+    "bid-wbc sweep examples/sweeps/random_pushes.toml --out sweeps/random --scheduler "
+    "tcp://HOST:8786": (
+        "HOST is a Dask scheduler of the user's; tests/test_sweep.py starts one and checks "
+        "that its table is the local pool's"),
 }
 
 EXTRA_ALLOWED = {"run": ("--duration",), "reproduce": ("--quick",)}
@@ -189,18 +248,20 @@ EXTRA_ALLOWED = {"run": ("--duration",), "reproduce": ("--quick",)}
 # --------------------------------------------------------------------------- the lines
 @dataclass(frozen=True)
 class Line:
-    where: str        # "README.md:72"
+    where: str        # "docs/cli.md:72"
     command: str      # without the comment, blanks collapsed, "bid-wbc ..." (no .venv/bin/)
     comment: str
+    reference: bool = False   # a line of the command-line reference (never in NOT_RUN)
 
 
-def _line(where: str, text: str) -> Line:
+def _line(where: str, text: str, reference: bool = False) -> Line:
     comment = re.search(r"\s#", text)
     command = text[:comment.start()] if comment else text
     words = command.split()
     if words and words[0].endswith("/bid-wbc"):
         words[0] = "bid-wbc"
-    return Line(where, " ".join(words), text[comment.end():].strip() if comment else "")
+    return Line(where, " ".join(words), text[comment.end():].strip() if comment else "",
+                reference)
 
 
 def _is_command(text: str) -> bool:
@@ -208,42 +269,62 @@ def _is_command(text: str) -> bool:
     return bool(words) and (words[0] == "bid-wbc" or words[0].endswith("/bid-wbc"))
 
 
-def readme_lines() -> list[Line]:
-    """The ``bid-wbc`` lines of the README's command-line block."""
-    lines = README.read_text(encoding="utf-8").splitlines()
+def _reference_block() -> tuple[int, int]:
+    """The first and last line numbers (1-based) of the reference's command-line block."""
+    lines = CLI.read_text(encoding="utf-8").splitlines()
     start = lines.index("## Command line")
     opening = next(i for i in range(start, len(lines)) if lines[i].startswith("```"))
     assert lines[opening] == "```bash", lines[opening]
     closing = next(i for i in range(opening + 1, len(lines)) if lines[i].startswith("```"))
-    return [_line(f"README.md:{i + 1}", lines[i]) for i in range(opening + 1, closing)
-            if _is_command(lines[i])]
+    return opening + 2, closing
+
+
+def reference_lines() -> list[Line]:
+    """The ``bid-wbc`` lines of the command-line reference's block (docs/cli.md)."""
+    lines = CLI.read_text(encoding="utf-8").splitlines()
+    first, last = _reference_block()
+    return [_line(f"docs/cli.md:{n}", lines[n - 1], reference=True) for n in range(first, last + 1)
+            if _is_command(lines[n - 1])]
+
+
+def _document_lines(path: Path, label: str) -> list[Line]:
+    """The ``bid-wbc`` lines of a markdown file: shell blocks' lines and inline spans."""
+    found = []
+    lines = path.read_text(encoding="utf-8").splitlines()
+    prose = []
+    block = None
+    for i, text in enumerate(lines):
+        if text.startswith("```"):
+            block = text[3:].strip() if block is None else None
+            prose.append("")
+            continue
+        if block is None:
+            prose.append(text)
+        else:
+            prose.append("")
+            if block in ("bash", "sh", "shell", "console") and _is_command(text):
+                found.append(_line(f"{label}:{i + 1}", text))
+    joined = "\n".join(prose)
+    for match in re.finditer(r"`([^`]+)`", joined):
+        span = " ".join(match.group(1).split())
+        if _is_command(span):
+            number = joined.count("\n", 0, match.start()) + 1
+            found.append(_line(f"{label}:{number}", span))
+    return found
+
+
+def readme_lines() -> list[Line]:
+    """The ``bid-wbc`` lines of the README: shell blocks' lines and inline spans."""
+    return _document_lines(README, "README.md")
 
 
 def doc_lines() -> list[Line]:
-    """The ``bid-wbc`` lines of docs/*.md: shell blocks' lines and inline spans."""
-    found = []
-    for path in DOCS:
-        lines = path.read_text(encoding="utf-8").splitlines()
-        prose = []
-        block = None
-        for i, text in enumerate(lines):
-            if text.startswith("```"):
-                block = text[3:].strip() if block is None else None
-                prose.append("")
-                continue
-            if block is None:
-                prose.append(text)
-            else:
-                prose.append("")
-                if block in ("bash", "sh", "shell", "console") and _is_command(text):
-                    found.append(_line(f"docs/{path.name}:{i + 1}", text))
-        joined = "\n".join(prose)
-        for match in re.finditer(r"`([^`]+)`", joined):
-            span = " ".join(match.group(1).split())
-            if _is_command(span):
-                number = joined.count("\n", 0, match.start()) + 1
-                found.append(_line(f"docs/{path.name}:{number}", span))
-    return found
+    """The ``bid-wbc`` lines of docs/*.md (shell blocks' lines and inline spans) but the
+    reference's block."""
+    first, last = _reference_block()
+    block = {f"docs/cli.md:{n}" for n in range(first, last + 1)}
+    return [line for path in DOCS for line in _document_lines(path, f"docs/{path.name}")
+            if line.where not in block]
 
 
 # --------------------------------------------------------------------------- the cases and jobs
@@ -279,8 +360,8 @@ def _argv(command: str, brackets: bool, adjust: Adjust) -> list[str]:
 
 def build_cases() -> list[Case]:
     cases = []
-    for line in readme_lines() + doc_lines():
-        if line.command in NOT_RUN and line.where.startswith("docs/"):
+    for line in reference_lines() + readme_lines() + doc_lines():
+        if line.command in NOT_RUN and not line.reference:
             continue
         adjust = ADJUST.get(line.command, Adjust("as typed"))
         variants = [True, False] if adjust.without_brackets else [True]
@@ -293,7 +374,8 @@ def build_cases() -> list[Case]:
 
 def build_jobs(cases: list[Case]) -> tuple[list[Job], dict[str, tuple[int, int]]]:
     """Jobs (chains of steps sharing a folder) and, per case id, (job, step) of its result; a
-    line whose steps equal another line's (a doc line that is a README line) shares its job."""
+    line whose steps equal another line's (a README or docs line that is a reference line)
+    shares its job."""
     jobs: list[Job] = []
     where: dict[str, tuple[int, int]] = {}
     by_command: dict[str, str] = {}
@@ -492,16 +574,17 @@ def test_command_line(case, results):
 
 # --------------------------------------------------------------------------- the table itself
 def test_the_lines_are_found():
-    readme = readme_lines()
-    assert len(readme) > 30 and all(line.command.startswith("bid-wbc ") or
-                                    line.command == "bid-wbc" for line in readme)
+    reference = reference_lines()
+    assert len(reference) > 30 and all(line.command.startswith("bid-wbc ") or
+                                       line.command == "bid-wbc" for line in reference)
+    assert len(readme_lines()) >= 10
     assert any(line.where.startswith("docs/") for line in doc_lines())
 
 
 def test_the_table_names_only_lines_that_exist_and_adds_only_what_it_may():
-    commands = {line.command for line in readme_lines() + doc_lines()}
+    commands = {line.command for line in reference_lines() + readme_lines() + doc_lines()}
     assert set(ADJUST) <= commands, sorted(set(ADJUST) - commands)
-    spans = {line.command for line in doc_lines()}
+    spans = {line.command for line in readme_lines() + doc_lines()}
     assert set(NOT_RUN) <= spans, sorted(set(NOT_RUN) - spans)
     for command, adjust in ADJUST.items():
         assert adjust.why, command

@@ -1,4 +1,4 @@
-"""Seeded fuzz test of the command-line contract (README "The contract").
+"""Seeded fuzz test of the command-line contract (docs/contract.md).
 
 Three families of cases, each case seeded by (seed, family, index) so that a failure replays:
 

@@ -1,4 +1,6 @@
-"""The README documents every command-line option, and its Quick start stays two commands."""
+"""The command-line reference (docs/cli.md, with docs/sweeps.md for the sweeps) documents every
+option; the README stays short (at most 250 lines), its Quick start two commands, and its Python
+example runs."""
 from __future__ import annotations
 
 import argparse
@@ -7,7 +9,11 @@ from pathlib import Path
 
 from bid_wbc.cli import build_parser
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+REFERENCE = (ROOT / "docs" / "cli.md", ROOT / "docs" / "sweeps.md")
+"""Where the options are documented: the command-line reference and the sweeps' page."""
+MAX_README_LINES = 250
 
 
 def subcommands() -> dict[str, argparse.ArgumentParser]:
@@ -17,10 +23,10 @@ def subcommands() -> dict[str, argparse.ArgumentParser]:
 
 
 def test_every_option_is_documented_with_its_command():
-    text = README.read_text()
+    text = "\n".join(path.read_text(encoding="utf-8") for path in REFERENCE)
     missing = []
     for name, sub in subcommands().items():
-        # lines of the README that show this command (code examples and prose)
+        # lines of the reference that show this command (code examples and prose)
         lines = [line for line in text.splitlines() if f"bid-wbc {name}" in line]
         assert lines, name
         for action in sub._actions:
@@ -44,3 +50,19 @@ def test_quick_start_is_two_commands():
     extras = re.search(r"pip install -q -e '(\.\[[^\]]*\])'", ci).group(1)
     assert extras == ".[dev,robots,drake]"
     assert f"pip install -e '{extras}'" in commands[0]
+
+
+def test_readme_is_at_most_250_lines():
+    lines = README.read_text(encoding="utf-8").splitlines()
+    assert len(lines) <= MAX_README_LINES, len(lines)
+
+
+def test_the_python_example_runs(tmp_path, monkeypatch, capsys):
+    """The README's ```python block, as it stands, in an empty folder (it writes out/)."""
+    blocks = re.findall(r"```python\n(.*?)```", README.read_text(encoding="utf-8"), flags=re.S)
+    assert len(blocks) == 1, len(blocks)
+    monkeypatch.chdir(tmp_path)
+    exec(compile(blocks[0], "README.md", "exec"), {"__name__": "readme"})
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == "ok (8000, 3)" and out[1].startswith("ok "), out
+    assert (tmp_path / "out" / "log.npz").is_file() and (tmp_path / "out" / "summary.json").is_file()
