@@ -43,7 +43,6 @@ simulation forward in time (a new simulation needs a new controller).
 """
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 from typing import NamedTuple
 
@@ -57,17 +56,13 @@ except ImportError as exc:  # pragma: no cover - the drake extra is missing
     raise ImportError("bid_wbc.drake needs the drake extra: pip install -e '.[drake]'") from exc
 
 from .assembly import build_controller
-from .config import ControllerConfig, load_controller
+from .config import ControllerConfig
 from .errors import BidError, ConfigError, NoPlanError
-from .run import RunOptions, non_finite, run_faults
-from .scenario import Scenario, load_scenario
+from .run import RunOptions, initial_state, non_finite, prepare_run, run_faults
+from .scenario import Scenario
 from .sim.drake_model import DrakeStateMap, foot_contacts
-from .sim.plant import Measurement
-from .template import Joystick
-from .validation import check_run
+from .sim.plant import Measurement, tilt_fall
 
-MAX_TILT = math.radians(60.0)
-"""The controller reports a fall when the torso tilts more than this [rad] (the plants' rule)."""
 
 
 class Tick(NamedTuple):
@@ -112,24 +107,12 @@ class BidWbcController(LeafSystem):
                  scenario: Scenario | str | None = None, options: RunOptions | None = None,
                  record: bool = False):
         super().__init__()
-        if isinstance(controller, str):
-            controller = load_controller(controller)
-        if scenario is None or isinstance(scenario, str):
-            scenario = load_scenario(scenario or "default")
         options = replace(options or RunOptions(robot="biped3d"), engine="drake")
-        if options.gait is not None and options.gait != controller.template.gait:
-            controller = replace(controller,
-                                 template=replace(controller.template, gait=options.gait))
-        check_run(controller, scenario, options)
+        controller, scenario, options = prepare_run(controller, scenario, options)
         if run_faults(scenario, options).active:
             raise ConfigError("faults", "active", "the Drake controller system runs without "
                               "fault models (noise, bias, delay, mass error, floor change)")
-        params = controller.template
-        com_pos = np.array(scenario.com_pos if scenario.com_pos is not None
-                           else (0.0, 0.0, params.z_apex_des), dtype=float)
-        joystick = Joystick(pos=com_pos[:2], max_accel=params.command_accel,
-                            max_yaw_accel=params.command_yaw_accel,
-                            time_constant=params.command_time_constant)
+        com_pos, joystick = initial_state(controller, scenario)
         self.parts = build_controller(controller, scenario, options, joystick, com_pos)
         self.robot = robot = self.parts.robot
         self.scenario, self.controller = scenario, controller
@@ -243,11 +226,9 @@ class BidWbcController(LeafSystem):
         if non_finite(command, output):
             self.fell = f"t = {t:.3f} s: non-finite force, torque or foot target"
             return self._zeros
-        qx, qy, qz, qw = measurement.q[3:7]
-        cos_tilt = 1.0 - 2.0 * (qx * qx + qy * qy) / (qx * qx + qy * qy + qz * qz + qw * qw)
-        if self.robot.root_joint == "free_flyer" and \
-                math.acos(min(1.0, max(-1.0, cos_tilt))) > MAX_TILT:
-            self.fell = f"t = {t:.3f} s: torso tilt exceeds 60 degrees"
+        tilted = tilt_fall(measurement.q) if self.robot.root_joint == "free_flyer" else None
+        if tilted is not None:
+            self.fell = f"t = {t:.3f} s: {tilted}"
             return self._zeros
         joystick.integrate(self.dt)
         self.ticks = k + 1

@@ -184,6 +184,35 @@ def run_loop(parts, scenario: Scenario, writer: LogWriter, max_leg_length: float
     return RunEnd("ok", "", None, None, steps, max_leg)
 
 
+def prepare_run(controller: ControllerConfig | str, scenario: Scenario | str | None,
+                options: RunOptions | None):
+    """The run's controller (with ``options.gait`` applied), scenario and options, loaded by
+    name where given one and checked (:func:`bid_wbc.validation.check_run`)."""
+    if isinstance(controller, str):
+        controller = load_controller(controller)
+    if scenario is None:
+        scenario = load_scenario("default")
+    elif isinstance(scenario, str):
+        scenario = load_scenario(scenario)
+    options = options or RunOptions()
+    if options.gait is not None and options.gait != controller.template.gait:
+        controller = replace(controller, template=replace(controller.template, gait=options.gait))
+    check_run(controller, scenario, options)
+    return controller, scenario, options
+
+
+def initial_state(controller: ControllerConfig, scenario: Scenario):
+    """The initial CoM position (3,) [m] (the scenario's, else above the origin at the design
+    apex) and the template's joystick starting under it, with the controller's shaping."""
+    params = controller.template
+    com_pos = np.array(scenario.com_pos if scenario.com_pos is not None
+                       else (0.0, 0.0, params.z_apex_des), dtype=float)
+    joystick = Joystick(pos=com_pos[:2], max_accel=params.command_accel,
+                        max_yaw_accel=params.command_yaw_accel,
+                        time_constant=params.command_time_constant)
+    return com_pos, joystick
+
+
 @np.errstate(over="ignore", invalid="ignore", divide="ignore")  # a diverging run "falls", quietly
 def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | str | None = None,
              options: RunOptions | None = None,
@@ -217,22 +246,8 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
     QP failed (iteration limit, infeasible) and used the fallback, ``qp_max_iterations`` the
     most iterations of one tick.
     """
-    if isinstance(controller, str):
-        controller = load_controller(controller)
-    if scenario is None:
-        scenario = load_scenario("default")
-    elif isinstance(scenario, str):
-        scenario = load_scenario(scenario)
-    options = options or RunOptions()
-    if options.gait is not None and options.gait != controller.template.gait:
-        controller = replace(controller, template=replace(controller.template, gait=options.gait))
-    check_run(controller, scenario, options)
-    params = controller.template
-    com_pos = np.array(scenario.com_pos if scenario.com_pos is not None
-                       else (0.0, 0.0, params.z_apex_des), dtype=float)
-    joystick = Joystick(pos=com_pos[:2], max_accel=params.command_accel,
-                        max_yaw_accel=params.command_yaw_accel,
-                        time_constant=params.command_time_constant)
+    controller, scenario, options = prepare_run(controller, scenario, options)
+    com_pos, joystick = initial_state(controller, scenario)
     faults = run_faults(scenario, options)
     factories = {name: factory for name, factory in (("plant", plant), ("estimator", estimator),
                                                      ("template", template), ("tracker", tracker))

@@ -56,6 +56,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..robot import RobotModel, resolve_mesh
+from .plant import substeps_per_period as _substeps
 
 GROUND = "ground"
 INSTALL = "needs the drake extra: pip install -e '.[drake]' (or pip install drake)"
@@ -82,17 +83,8 @@ def _source(robot: RobotModel) -> str | None:
 
 
 def substeps_per_period(robot: RobotModel, dt: float) -> int:
-    """Number of Drake steps per control period ``dt`` [s]; a ConfigError naming
-    ``drake.timestep`` when ``dt`` is not a whole multiple of it."""
-    timestep = robot.drake.timestep
-    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
-        raise ConfigError("dt", dt, "the control period must be > 0 [s]")
-    ratio = dt / timestep
-    substeps = round(ratio)
-    if substeps < 1 or abs(ratio - substeps) > 1e-9 * max(1.0, ratio):
-        raise ConfigError("drake.timestep", timestep, f"the control period dt = {dt:g} s must be "
-                          "a whole multiple of the Drake timestep", _source(robot))
-    return substeps
+    """Number of Drake steps per control period ``dt`` [s] (:func:`bid_wbc.sim.plant.substeps_per_period`)."""
+    return _substeps(robot.drake.timestep, dt, "drake", _source(robot))
 
 
 def urdf_text(robot: RobotModel, visual: bool = False) -> str:

@@ -19,17 +19,14 @@ rule is MuJoCo's: a failed step, or the torso tilted more than 60 degrees.
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
 from ..errors import ConfigError
 from ..robot import RobotModel
 from .drake_model import add_robot, foot_contacts, require_drake, substeps_per_period
-from .plant import Measurement
+from .plant import Measurement, tilt_fall
 
-MAX_TILT = math.radians(60.0)
-"""A torso tilted further than this from upright has fallen [rad] (as in MuJoCo)."""
 
 
 class DrakePlant:
@@ -170,12 +167,7 @@ class DrakePlant:
             return self.diverged
         if self.robot.root_joint != "free_flyer":
             return None
-        qx, qy, qz, qw = measurement.q[3:7]  # Pinocchio's base quaternion
-        cos_tilt = 1.0 - 2.0 * (qx * qx + qy * qy) / (qx * qx + qy * qy + qz * qz + qw * qw)
-        tilt = math.acos(min(1.0, max(-1.0, cos_tilt)))
-        if tilt > MAX_TILT:
-            return f"torso tilt {math.degrees(tilt):.0f} degrees exceeds 60"
-        return None
+        return tilt_fall(measurement.q)
 
 
 def scale_masses(plant, context, factor: float) -> None:

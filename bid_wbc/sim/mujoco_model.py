@@ -16,7 +16,6 @@ Joints are matched by name (the two parsers may order them differently).
 """
 from __future__ import annotations
 
-import math
 import xml.etree.ElementTree as ET
 
 import mujoco
@@ -24,6 +23,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..robot import RobotModel, resolve_mesh
+from .plant import substeps_per_period as _substeps
 
 _INTEGRATORS = {
     "Euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -37,17 +37,8 @@ ROOT_FREE_JOINT = "root_free_joint"
 
 
 def substeps_per_period(robot: RobotModel, dt: float) -> int:
-    """Number of MuJoCo steps per control period ``dt`` [s]; a ConfigError naming
-    ``mujoco.timestep`` when ``dt`` is not a whole multiple of it."""
-    timestep = robot.mujoco.timestep
-    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
-        raise ConfigError("dt", dt, "the control period must be > 0 [s]")
-    ratio = dt / timestep
-    substeps = round(ratio)
-    if substeps < 1 or abs(ratio - substeps) > 1e-9 * max(1.0, ratio):
-        raise ConfigError("mujoco.timestep", timestep, f"the control period dt = {dt:g} s must be "
-                          "a whole multiple of the MuJoCo timestep", _source(robot))
-    return substeps
+    """Number of MuJoCo steps per control period ``dt`` [s] (:func:`bid_wbc.sim.plant.substeps_per_period`)."""
+    return _substeps(robot.mujoco.timestep, dt, "mujoco", _source(robot))
 
 
 def _source(robot: RobotModel) -> str | None:

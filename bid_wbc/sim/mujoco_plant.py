@@ -12,7 +12,6 @@ any of its geoms touched the floor in the last MuJoCo step, and the total ground
 """
 from __future__ import annotations
 
-import math
 
 import mujoco
 import numpy as np
@@ -20,11 +19,9 @@ import numpy as np
 from ..errors import ConfigError
 from ..robot import RobotModel
 from .mujoco_model import StateMap, build_mujoco_model
-from .plant import Measurement
+from .plant import Measurement, tilt_fall
 
 _BAD_QACC = int(mujoco.mjtWarning.mjWARN_BADQACC)
-MAX_TILT = math.radians(60.0)
-"""A torso tilted further than this from upright has fallen [rad]."""
 _last_warning: list[str] = []
 
 
@@ -153,12 +150,7 @@ class MujocoPlant:
             return self.diverged
         if self.robot.root_joint != "free_flyer":
             return None
-        qx, qy, qz, qw = measurement.q[3:7]  # Pinocchio's base quaternion
-        cos_tilt = 1.0 - 2.0 * (qx * qx + qy * qy) / (qx * qx + qy * qy + qz * qz + qw * qw)
-        tilt = math.acos(min(1.0, max(-1.0, cos_tilt)))
-        if tilt > MAX_TILT:
-            return f"torso tilt {math.degrees(tilt):.0f} degrees exceeds 60"
-        return None
+        return tilt_fall(measurement.q)
 
     # ------------------------------------------------------------------ contacts
     def _accumulate_contacts(self) -> None:

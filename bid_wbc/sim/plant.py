@@ -17,9 +17,15 @@ The template and the tracker never see the simulator: an estimator
 """
 from __future__ import annotations
 
+import math
 from typing import NamedTuple, Protocol
 
 import numpy as np
+
+from ..errors import ConfigError
+
+MAX_TILT = math.radians(60.0)
+"""A floating base (the torso) tilted further than this from upright has fallen [rad]."""
 
 
 class Measurement(NamedTuple):
@@ -58,3 +64,29 @@ class Plant(Protocol):
 
     def applied_force(self, measurement: Measurement) -> np.ndarray:
         """Ground force on the robot during the last step (3,) [N] (``measurement``: after it)."""
+
+
+def substeps_per_period(timestep: float, dt: float, engine: str, source: str | None) -> int:
+    """Number of simulator steps of ``timestep`` [s] per control period ``dt`` [s]; a
+    ConfigError naming ``<engine>.timestep`` when ``dt`` is not a whole multiple of it
+    (``engine``: the robot.toml table, "mujoco" or "drake")."""
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+        raise ConfigError("dt", dt, "the control period must be > 0 [s]")
+    ratio = dt / timestep
+    substeps = round(ratio)
+    if substeps < 1 or abs(ratio - substeps) > 1e-9 * max(1.0, ratio):
+        name = {"mujoco": "MuJoCo", "drake": "Drake"}.get(engine, engine)
+        raise ConfigError(f"{engine}.timestep", timestep, f"the control period dt = {dt:g} s "
+                          f"must be a whole multiple of the {name} timestep", source)
+    return substeps
+
+
+def tilt_fall(q: np.ndarray) -> str | None:
+    """Why a floating base whose Pinocchio configuration is ``q`` (quaternion x y z w at
+    ``q[3:7]``) has fallen: tilted more than :data:`MAX_TILT` from upright; else None."""
+    qx, qy, qz, qw = q[3:7]
+    cos_tilt = 1.0 - 2.0 * (qx * qx + qy * qy) / (qx * qx + qy * qy + qz * qz + qw * qw)
+    tilt = math.acos(min(1.0, max(-1.0, cos_tilt)))
+    if tilt > MAX_TILT:
+        return f"torso tilt {math.degrees(tilt):.0f} degrees exceeds 60"
+    return None
