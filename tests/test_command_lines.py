@@ -154,7 +154,8 @@ ADJUST: dict[str, Adjust] = {
         "written first (2 s of stairs_up_down); serves: stubbed",
         setup=("run --scenario stairs_up_down --no-qp --duration 2 --out out",), viewer=True),
     "bid-wbc run --robot biped3d --speed 2,0": Adjust(
-        "as typed (its claim, 2 m/s, is what the test holds it to)", seconds=12),
+        "its claim, 2 m/s from standing, is tests/test_multibody_running.py's 20 s run of the "
+        "same command: 3 s here", extra=("--duration", "3"), seconds=2),
     "bid-wbc run --robot biped3d --controller biped3d --speed 0,0": Adjust("as typed", seconds=11),
     "bid-wbc run --robot biped3d --controller biped3d --speed 0,0 --gait two_feet": Adjust(
         "as typed", seconds=11),
@@ -171,11 +172,18 @@ ADJUST: dict[str, Adjust] = {
         extra=("--duration", "4"), seconds=12),
     # README.md
     "bid-wbc run --robot biped3d --speed V,0 --duration 20": Adjust(
-        "V: 1, 2 or 3 m/s (the README's row): run with the fastest, 3 m/s",
-        replace=(("V,0", "3,0"),), seconds=14),
-    "bid-wbc run --robot biped3d --speed -1,0": Adjust("as typed", seconds=8),
-    "bid-wbc run --robot biped3d --speed 0,0.8": Adjust("as typed", seconds=8),
-    "bid-wbc run --robot biped3d --speed 1.5,0 --yaw-rate 0.5": Adjust("as typed", seconds=8),
+        "V: 1, 2 or 3 m/s (the README's row): run with the fastest, 3 m/s; the row's 20 s at "
+        "each speed are tests/test_multibody_running.py's runs (the same command in the same "
+        "loop): 3 s here", replace=(("V,0", "3,0"),), extra=("--duration", "3"), seconds=3),
+    "bid-wbc run --robot biped3d --speed -1,0": Adjust(
+        "its 12 s are tests/test_multibody_running.py's run: 3 s here",
+        extra=("--duration", "3"), seconds=2),
+    "bid-wbc run --robot biped3d --speed 0,0.8": Adjust(
+        "its 12 s are tests/test_multibody_running.py's run: 3 s here",
+        extra=("--duration", "3"), seconds=2),
+    "bid-wbc run --robot biped3d --speed 1.5,0 --yaw-rate 0.5": Adjust(
+        "its 12 s are tests/test_multibody_running.py's run: 3 s here",
+        extra=("--duration", "3"), seconds=2),
     "bid-wbc run --robot biped3d --speed 1,0 --duration 10 --push 0,50,0@5:5.3": Adjust(
         "as typed", seconds=7),
     "bid-wbc run --robot bolt --speed 0,0": Adjust("as typed", seconds=10),

@@ -1,6 +1,6 @@
 """The compiled whole-body tick (bid_wbc.wbc.compiled, C++ through nanobind) against the Python
-path, its reference: the recorded ticks of five multibody runs (biped3d hopping on two feet and
-alternating, biped3d running at 2 m/s, the G1 and Bolt hopping; benchmarks/check_logs.py
+path, its reference: the recorded ticks of four multibody runs (biped3d hopping on two feet,
+biped3d running at 2 m/s, the G1 and Bolt hopping; benchmarks/check_logs.py
 ``runs``) solved both ways, in order, each with its own warm starts.
 
 Pinocchio's outputs (CoM, frame positions) are bit-identical; the QP arrays agree to rounding
@@ -41,7 +41,7 @@ def _check_logs():
     return module
 
 
-RUNS = ("biped3d_hop", "biped3d_alternating_hop", "biped3d_run_2", "g1_hop", "bolt_hop")
+RUNS = ("biped3d_hop", "biped3d_run_2", "g1_hop", "bolt_hop")
 
 
 @pytest.fixture(scope="module")

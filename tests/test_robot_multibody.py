@@ -363,9 +363,14 @@ def test_joint_with_unknown_link_is_rejected(tmp_path):
 ])
 def test_bad_mujoco_settings_are_rejected(tmp_path, line, field):
     key = line.split(" = ")[0]
+
     def toml(text: str) -> str:
-        lines = [ln for ln in text.splitlines() if not ln.startswith(f"{key} = ")]
-        return "\n".join(lines) + f"\n{line}\n"
+        """``line`` in the [mujoco] table, in place of the key's own line there."""
+        head, rest = text.split("[mujoco]\n", 1)
+        table, *tail = rest.split("\n[", 1)
+        kept = [ln for ln in table.splitlines() if not ln.startswith(f"{key} = ")]
+        return head + "[mujoco]\n" + line + "\n" + "\n".join(kept) + \
+            ("\n[" + tail[0] if tail else "\n")
     assert field in error_of(copy_robot(tmp_path, toml=toml))
 
 

@@ -305,8 +305,8 @@ def test_ctrl_c_under_dask_is_one_line_and_keeps_the_rows(tmp_path):
     are kept and a rerun would resume from them."""
     spec_file = write(tmp_path / "spec.toml", SPEC_TEXT.replace(
         "after_push = 0.2", "after_push = 2.0").replace(
-        "[0.0, 20.0, 40.0, 60.0, 80.0, 100.0]", "{min = 0.0, max = 100.0, count = 30}"))
-    out = tmp_path / "s"
+        "[0.0, 20.0, 40.0, 60.0, 80.0, 100.0]", "{min = 0.0, max = 100.0, count = 300}"))
+    out = tmp_path / "s"  # 300 runs: far more than a fast machine finishes before the Ctrl-C
     table = out / "results.csv"
     process = subprocess.Popen([sys.executable, "-m", "bid_wbc", "sweep", str(spec_file),
                                 "--out", str(out), "--dask-local", "2", "--quiet"],
@@ -328,5 +328,5 @@ def test_ctrl_c_under_dask_is_one_line_and_keeps_the_rows(tmp_path):
     assert err == "bid-wbc: interrupted\n"
     spec = load_sweep(spec_file)
     kept = read_rows(table, spec, spec.tasks())
-    assert 1 <= len(kept) < 60
+    assert 1 <= len(kept) < len(spec.tasks())
     assert json.loads((out / "sweep.json").read_text())["complete"] is False

@@ -47,13 +47,33 @@ def test_settings_defaults_and_validation():
         assert field in str(info.value), table
 
 
-def test_documented_wbc_table_is_the_defaults():
-    import bid_wbc.wbc.settings as module
-    from bid_wbc.tomlio import tomllib
+def test_documented_wbc_defaults_are_the_defaults():
+    """docs/configuration.md's [wbc] table: every key of WbcSettings, each documented default
+    the code's."""
+    import dataclasses
+    import re
+    from pathlib import Path
 
-    snippet = module.__doc__[module.__doc__.index("\n    [wbc]"):]
-    table = tomllib.loads(snippet)["wbc"]
-    assert WbcSettings.from_table(table, "doc") == WbcSettings()
+    text = (Path(__file__).resolve().parents[1] / "docs" / "configuration.md").read_text()
+    section = text.split("### [wbc]", 1)[1].split("\n### ", 1)[0]
+    documented = {}
+    for row in re.findall(r"^\| (`[^|]+`) \| [^|]* \| ([^|]+) \|", section, flags=re.M):
+        keys = re.findall(r"`(\w+)`", row[0])
+        defaults = [d.strip() for d in row[1].split(",")]
+        for key, default in zip(keys, defaults * len(keys) if len(defaults) == 1 else defaults):
+            documented[key] = default
+    defaults = WbcSettings()
+    for field in dataclasses.fields(WbcSettings):
+        if field.name in ("stance", "flight", "posture"):
+            continue  # the sub-tables
+        assert field.name in documented, field.name
+        value, doc = getattr(defaults, field.name), documented[field.name].strip("`")
+        if isinstance(value, bool):
+            assert doc == str(value).lower(), field.name
+        elif isinstance(value, (int, float)):
+            assert float(doc.replace(",", "")) == value, field.name
+        else:  # None: documented as "none" or the robot's own value
+            assert value is None and doc in ("none", "the robot's"), field.name
     assert WbcSettings().with_strict().strict
 
 

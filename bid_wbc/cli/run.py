@@ -112,10 +112,11 @@ class _LazyLiveView:
 
 def _default_controller(args):
     """``--controller``, else the shipped controller named after ``--robot``, else for a
-    multibody robot (contact model rigid_foot) one tuned in memory (:mod:`bid_wbc.tune`, said
-    on stderr), else "paper".  A name or path, or a loaded ControllerConfig."""
+    multibody robot (contact model rigid_foot) one tuned in memory (:mod:`bid_wbc.tune`), else
+    "paper".  Returns (a name, a path or a loaded ControllerConfig; the lines to print on
+    stderr once the run is accepted: the tuning's note and warnings)."""
     if args.controller is not None:
-        return args.controller
+        return args.controller, []
     from ..resources import data_dir
 
     name = Path(str(args.robot)).name
@@ -123,22 +124,20 @@ def _default_controller(args):
         name = Path(str(args.robot)).parent.name
     try:
         if (data_dir("controllers") / f"{name}.toml").is_file():
-            return name
+            return name, []
     except (OSError, ValueError):
         pass
     from ..robot import load_robot
 
     robot = load_robot(args.robot)
     if robot.contact_model != "rigid_foot":
-        return "paper"
+        return "paper", []
     from ..tune import tuned_controller
-    from .tune import print_warnings
 
     controller, tuned = tuned_controller(robot, args.gait or "alternating")
-    print(f"bid-wbc: no controller named after robot {robot.name}: using a tuned one (bid-wbc "
-          f"tune {args.robot} --out FILE to keep and edit it)", file=sys.stderr, flush=True)
-    print_warnings(tuned)
-    return controller
+    notes = [f"bid-wbc: no controller named after robot {robot.name}: using a tuned one "
+             f"(bid-wbc tune {args.robot} --out FILE to keep and edit it)"]
+    return controller, notes + [f"bid-wbc: warning: {text}" for text in tuned.warnings]
 
 
 def _run_page(log: dict, mass: float, note: str | None, terrain=None) -> str:
@@ -189,7 +188,7 @@ def cmd_run(args) -> int:
     from ..run import RunOptions, simulate
     from ..validation import MAX_TICKS, Outputs, check_run
 
-    controller = _default_controller(args)
+    controller, notes = _default_controller(args)
     if not isinstance(controller, ControllerConfig):
         controller = load_controller(controller)
     scenario, overrides = _scenario_from_args(args)
@@ -200,6 +199,8 @@ def cmd_run(args) -> int:
                          engine=args.engine)
     check_run(controller, scenario, options)
     outputs = Outputs(args.out, args.html)
+    for line in notes:  # the run is accepted: what the tuned controller is
+        print(line, file=sys.stderr, flush=True)
     if args.html and not args.quiet:
         _html_size_note(args.html, scenario, args.robot)
     progress = None
