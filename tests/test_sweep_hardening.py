@@ -318,8 +318,16 @@ def test_ctrl_c_under_dask_is_one_line_and_keeps_the_rows(tmp_path):
             if table.is_file() and len(table.read_text().splitlines()) >= 2:
                 break
             time.sleep(0.02)
-        if process.poll() is None:
+        # Ctrl-C, pressed again every 5 s while the sweep still runs (a first one that lands
+        # while the cluster starts, with SIGINT blocked, can be lost)
+        for _ in range(6):
+            if process.poll() is not None:
+                break
             os.killpg(process.pid, signal.SIGINT)
+            try:
+                process.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                pass
         _, err = process.communicate(timeout=60)
     finally:
         if process.poll() is None:

@@ -15,7 +15,7 @@ Failures become outcomes with status "error":
   killer), recording its exit code;
 * under Dask a task whose worker died is an error once the scheduler gives it up
   (``KilledWorker``; the local cluster of ``--dask-local`` gives each worker one task at a
-  time and allows no retry, a remote scheduler uses its own
+  time and retries a task once, a remote scheduler uses its own
   ``distributed.scheduler.allowed-failures``, 3 by default, and may also fail a task that
   was only queued on the dying worker).  The Dask engine relies on the run's own budget
   check: a run stuck inside one C call is not stopped.
@@ -269,10 +269,12 @@ class DaskEngine:
                 reason = " ".join(str(exc).split()) or type(exc).__name__
                 raise ConfigError("--scheduler", self.address,
                                   f"no Dask scheduler answers there ({reason})") from None
-        # one task at a time per worker (saturation 1.0), so that a worker's death fails only
-        # the task that killed it; that task is not retried on another worker.  The cluster's
-        # threads and worker processes start with SIGINT blocked: Ctrl-C is this process's.
-        with dask.config.set({"distributed.scheduler.allowed-failures": 0,
+        # one task at a time per worker (saturation 1.0); a task that was on a worker when it
+        # died is retried once (the scheduler may count a task that only waited there), so the
+        # task that kills its worker fails on its second death and the others still run.  The
+        # cluster's threads and worker processes start with SIGINT blocked: Ctrl-C is this
+        # process's.
+        with dask.config.set({"distributed.scheduler.allowed-failures": 1,
                               "distributed.scheduler.worker-saturation": 1.0}), _sigint_blocked():
             cluster = LocalCluster(n_workers=self.local_workers, threads_per_worker=1,
                                    processes=True, host="127.0.0.1", dashboard_address=None,
