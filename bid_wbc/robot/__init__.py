@@ -38,10 +38,10 @@ from .model import CONTACT_MODELS, LEGS, ROOT_JOINTS, RobotModel
 from .drake_settings import APPROXIMATIONS, DrakeSettings
 from .mujoco_settings import CONES, INTEGRATORS, MujocoSettings
 from .packages import find_package, mesh_package_dirs, package_share_dirs
-from .urdf import UrdfInfo, UrdfLink, inspect_urdf, resolve_mesh
+from .urdf import UrdfInfo, UrdfLink, absolute_meshes, inspect_urdf, resolve_mesh
 
 __all__ = [
     "APPROXIMATIONS", "CONES", "CONTACT_MODELS", "DrakeSettings", "INTEGRATORS", "LEGS", "MujocoSettings", "ROOT_JOINTS",
     "RobotModel", "UrdfInfo", "UrdfLink", "find_package", "inspect_urdf", "load_robot",
-    "mesh_package_dirs", "package_share_dirs", "resolve_mesh",
+    "absolute_meshes", "mesh_package_dirs", "package_share_dirs", "resolve_mesh",
 ]

@@ -87,6 +87,17 @@ def resolve_mesh(filename: str, urdf_path: Path) -> Path | None:
     return None
 
 
+def absolute_meshes(meshes, urdf_path: Path, source: str | None = None) -> None:
+    """Rewrite each ``<mesh>`` element's ``filename`` as the absolute path of its file
+    (:func:`resolve_mesh`); a ConfigError naming ``urdf`` when one is not found."""
+    for mesh in meshes:
+        filename = mesh.get("filename", "")
+        path = resolve_mesh(filename, urdf_path)
+        if path is None:
+            raise ConfigError("urdf", str(urdf_path), f"mesh file {filename!r} not found", source)
+        mesh.set("filename", str(path))
+
+
 def _vector(element: ET.Element | None, attribute: str, what: str, urdf_name: str,
             source: str) -> np.ndarray:
     text = element.get(attribute) if element is not None else None

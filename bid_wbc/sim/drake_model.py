@@ -55,7 +55,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import ConfigError
-from ..robot import RobotModel, resolve_mesh
+from ..robot import RobotModel, absolute_meshes
 from .plant import substeps_per_period as _substeps
 
 GROUND = "ground"
@@ -97,13 +97,7 @@ def urdf_text(robot: RobotModel, visual: bool = False) -> str:
     for link in root.findall("link"):
         for element in link.findall("collision") + ([] if visual else link.findall("visual")):
             link.remove(element)
-    for mesh in root.findall(".//mesh"):
-        filename = mesh.get("filename", "")
-        path = resolve_mesh(filename, robot.urdf_path)
-        if path is None:
-            raise ConfigError("urdf", str(robot.urdf_path), f"mesh file {filename!r} not found",
-                              _source(robot))
-        mesh.set("filename", str(path))
+    absolute_meshes(root.findall(".//mesh"), robot.urdf_path, _source(robot))
     return ET.tostring(root, encoding="unicode")
 
 

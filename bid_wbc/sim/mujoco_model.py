@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 
 from ..errors import ConfigError
-from ..robot import RobotModel, resolve_mesh
+from ..robot import RobotModel, absolute_meshes
 from .plant import substeps_per_period as _substeps
 
 _INTEGRATORS = {
@@ -52,13 +52,7 @@ def _urdf_text(robot: RobotModel) -> str:
     meshes = root.findall(".//mesh")
     if not meshes:
         return text
-    for mesh in meshes:
-        filename = mesh.get("filename", "")
-        path = resolve_mesh(filename, robot.urdf_path)
-        if path is None:
-            raise ConfigError("urdf", str(robot.urdf_path), f"mesh file {filename!r} not found",
-                              _source(robot))
-        mesh.set("filename", str(path))
+    absolute_meshes(meshes, robot.urdf_path, _source(robot))
     return ET.tostring(root, encoding="unicode")
 
 
