@@ -8,7 +8,12 @@ run (the checks come first); only the Ctrl-C test starts a Dask cluster."""
 from __future__ import annotations
 
 import json
+import os
 import shutil
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -294,3 +299,40 @@ def test_a_bad_scheduler_address_is_one_line(tmp_path, capsys, address):
 
 
 # --------------------------------------------------------------------------- Ctrl-C
+def _foreground_sigint() -> None:
+    """In the child before exec: SIGINT at its default disposition, as a terminal's foreground
+    job has it (a test runner started in the background hands its children SIGINT ignored, and
+    a program started with SIGINT ignored keeps ignoring it)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def test_ctrl_c_under_dask_is_one_line_and_keeps_the_rows(tmp_path):
+    """Ctrl-C from the terminal (SIGINT to the whole process group) while a local Dask cluster
+    runs: exit 130, the one line "bid-wbc: interrupted", no worker traceback; the finished rows
+    are kept and a rerun would resume from them."""
+    spec_file = write(tmp_path / "spec.toml", SPEC_TEXT.replace(
+        "after_push = 0.2", "after_push = 2.0").replace(
+        "[0.0, 20.0, 40.0, 60.0, 80.0, 100.0]", "{min = 0.0, max = 100.0, count = 300}"))
+    out = tmp_path / "s"  # 300 runs: far more than a fast machine finishes before the Ctrl-C
+    table = out / "results.csv"
+    process = subprocess.Popen([sys.executable, "-m", "bid_wbc", "sweep", str(spec_file),
+                                "--out", str(out), "--dask-local", "2", "--quiet"],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               start_new_session=True, preexec_fn=_foreground_sigint)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and process.poll() is None:
+            if table.is_file() and len(table.read_text().splitlines()) >= 2:
+                break
+            time.sleep(0.02)
+        os.killpg(process.pid, signal.SIGINT)
+        _, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 130, err
+    assert err == "bid-wbc: interrupted\n"
+    spec = load_sweep(spec_file)
+    kept = read_rows(table, spec, spec.tasks())
+    assert 1 <= len(kept) < len(spec.tasks())
+    assert json.loads((out / "sweep.json").read_text())["complete"] is False
