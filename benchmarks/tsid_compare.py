@@ -18,7 +18,9 @@ Robot and states
 Ours (one tick) [us]
     ``MultibodyController.observe(q, v)`` (Pinocchio) + ``solve(FootCommand)`` (QP build +
     ProxQP dense solve, warm-started from the previous tick as in the loop), with the settings
-    of controllers/biped3d_hop.toml (double support) or controllers/biped3d.toml (single).
+    of controllers/biped3d_hop.toml (double support) or controllers/biped3d.toml (single), on
+    the compiled tick when it is built (``bid_wbc.wbc.compiled``: the path ``bid-wbc bench``
+    reports as ``mb_wbc_*_us``), else (or with ``--python``) on the Python path.
 
 TSID (one tick) [us]
     the task references' ``setReference`` + ``formulation.computeProblemData(t, q, v)``
@@ -67,6 +69,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 import os
 import statistics
 import sys
@@ -93,6 +96,7 @@ from bid_wbc.assembly import wbc_settings  # noqa: E402
 from bid_wbc.robot import load_robot  # noqa: E402
 from bid_wbc.run import RunOptions, simulate  # noqa: E402
 from bid_wbc.scenario import JoystickSchedule, Scenario  # noqa: E402
+from bid_wbc.wbc import compiled as _compiled  # noqa: E402
 from bid_wbc.wbc.controller import QpStatus  # noqa: E402
 from bid_wbc.wbc.multibody import FootCommand, MultibodyController, SwingReference  # noqa: E402
 
@@ -145,12 +149,15 @@ def collect_states(controller_name: str, support: str) -> list[dict]:
 
 # ---------------------------------------------------------------------------------- ours
 class Ours:
-    """Our tick: MultibodyController.observe + solve."""
+    """Our tick: MultibodyController.observe + solve (``compiled``: on the compiled tick;
+    None: when it is built)."""
 
-    def __init__(self, robot, controller_name: str):
+    def __init__(self, robot, controller_name: str, compiled: bool | None = None):
         controller = load_controller(controller_name)
         self.settings = wbc_settings(controller, False)
-        self.wbc = MultibodyController(robot, self.settings, controller.template.gravity)
+        self.compiled = _compiled.AVAILABLE if compiled is None else compiled
+        self.wbc = MultibodyController(robot, replace(self.settings, compiled=self.compiled),
+                                       controller.template.gravity)
 
     def command(self, state: dict) -> FootCommand:
         return FootCommand(state["stance_legs"], state["f_com_des"], CONTACT_AGE,
@@ -351,10 +358,10 @@ def com_acceleration(model: pin.Model, data: pin.Data, q, v, a) -> np.ndarray:
     return data.acom[0].copy()
 
 
-def compare(support: str, repeats: int, robot) -> dict:
+def compare(support: str, repeats: int, robot, compiled: bool | None = None) -> dict:
     controller_name = RUNS[support]
     states = collect_states(controller_name, support)
-    ours = Ours(robot, controller_name)
+    ours = Ours(robot, controller_name, compiled)
     theirs = Tsid(robot, ours.settings, ours.wbc.torso_frame,
                   load_controller(controller_name).template.gravity)
     ours_cmds = [ours.command(s) for s in states]
@@ -414,6 +421,7 @@ def compare(support: str, repeats: int, robot) -> dict:
     tsid_us = statistics.median(times["tsid"])
     return {
         "support": support, "controller": controller_name, "states": len(states),
+        "ours_compiled": ours.compiled,
         "samples": len(times["ours"]),
         "ours_us": ours_us, "tsid_us": tsid_us, "ratio": ours_us / tsid_us,
         "ours_observe_us": statistics.median(first["ours"]),
@@ -435,13 +443,17 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=10,
                         help="timed passes over each support's states (default 10)")
     parser.add_argument("--json", action="store_true", help="print a JSON dict")
+    parser.add_argument("--python", action="store_true",
+                        help="time our Python path (default: the compiled tick when built)")
     args = parser.parse_args(argv)
     if args.repeats < 1:
         parser.error("--repeats must be >= 1")
     robot = load_robot(ROBOT)
-    rows = [compare(support, args.repeats, robot) for support in ("single", "double")]
+    compiled = False if args.python else None
+    rows = [compare(support, args.repeats, robot, compiled) for support in ("single", "double")]
     report = {
         "robot": ROBOT, "repeats": args.repeats, "cpus": os.cpu_count(),
+        "ours_path": "compiled" if rows[0]["ours_compiled"] else "python",
         "pinocchio": pin.__version__, "tsid": _version("tsid"),
         "results": {row["support"]: row for row in rows},
     }
@@ -450,7 +462,8 @@ def main(argv=None) -> int:
         print(json.dumps(report, indent=2))
         return 0 if ok else 1
     print(f"robot {ROBOT}, Pinocchio {pin.__version__}, TSID {report['tsid']}, "
-          f"{args.repeats} passes over the stance ticks of a {RUN_DURATION:g} s run")
+          f"{args.repeats} passes over the stance ticks of a {RUN_DURATION:g} s run; "
+          f"ours: the {report['ours_path']} tick")
     print("CoM acceleration [m/s^2]: desired F_CoM,des/m | ours | TSID")
     for r in rows:
         for c in r["com_acc_checks"]:

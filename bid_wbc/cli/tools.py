@@ -5,16 +5,45 @@ import json
 
 from .common import EXIT_FELL, EXIT_OK
 
+
+def _same_run_references():
+    """``benchmarks/references.py`` of the checkout (the package's figures beside references
+    timed in the same run: the reference point-mass loop, MuJoCo + Pinocchio's floor, TSID),
+    or None when the package runs without its checkout (an installed wheel)."""
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[2] / "benchmarks" / "references.py"
+    if not script.is_file():
+        return None
+    spec = importlib.util.spec_from_file_location("_bench_references", script)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
 def cmd_bench(args) -> int:
-    """``bid-wbc bench``."""
+    """``bid-wbc bench``: the package's figures, then (in a checkout) the same-run references
+    and their ratios."""
     from ..bench import run_benchmarks
 
     results = run_benchmarks(quick=args.quick)
+    references = _same_run_references()
+    if references is not None:
+        results.update(references.run_references(quick=args.quick))
     if args.json:
         print(json.dumps(results, indent=2))
     else:
         for key, value in results.items():
-            print(f"{key:>24}: {value:,.1f}" if isinstance(value, float) else f"{key:>24}: {value}")
+            print(f"{key:>30}: {value:,.2f}" if isinstance(value, float)
+                  else f"{key:>30}: {value}")
+        print()
+        if references is None:
+            print("no same-run references: benchmarks/references.py is not beside the package")
+        else:
+            print("\n".join(references.summary_lines(results)))
     return EXIT_OK
 
 
