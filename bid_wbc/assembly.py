@@ -12,7 +12,9 @@ wrappers (:class:`~bid_wbc.estimation.NoisyEstimator`,
   :mod:`bid_wbc.tracking`; BID or the Raibert baseline.
 * A floating-base robot with ``rigid_foot`` feet: MuJoCo (:class:`~bid_wbc.sim.mujoco_plant.
   MujocoPlant`) or, with ``RunOptions(engine="drake")``, Drake
-  (:class:`~bid_wbc.sim.drake_plant.DrakePlant`), Pinocchio's estimate, the whole-body QP; BID.
+  (:class:`~bid_wbc.sim.drake_plant.DrakePlant`), Pinocchio's estimate, the whole-body QP; BID
+  or the Raibert baseline (:class:`~bid_wbc.baseline.multibody.RaibertMultibodyPlanner`,
+  alternating legs).
 
 :func:`build_controller` builds the same estimator, template and tracker without a plant (for a
 controller that another simulator drives: :class:`bid_wbc.drake.BidWbcController`).
@@ -96,7 +98,8 @@ def check_combination(controller: ControllerConfig, options, robot,
     ``robot``: :func:`run_robot`'s; ``scenario_dt``: the control period [s], when known (checked
     against the plant's step).  The loop simulates massless legs on a translation root
     (the point mass: any tracker, BID or Raibert, the alternating gait) and ``rigid_foot``
-    feet on a free-flyer root (MuJoCo: the whole-body QP, BID, the legs' own length).  With the
+    feet on a free-flyer root (MuJoCo: the whole-body QP, BID or Raibert on alternating legs,
+    the legs' own length).  With the
     QP the ``[wbc]`` table must be valid for the robot and the template's mass the robot's.
     ``options.engine`` "drake" simulates the ``rigid_foot`` robots only, and needs the
     ``drake`` extra.
@@ -124,10 +127,9 @@ def check_combination(controller: ControllerConfig, options, robot,
                               f"model {robot.contact_model!r}: it needs root_joint = "
                               f"{ROOT_JOINTS[robot.contact_model]!r}")
     if multibody:
-        if controller.kind != "bid":
-            raise ConfigError("controller", controller.name,
-                              f"the Raibert baseline runs on the point mass (massless legs) "
-                              f"only, not on robot {robot.name!r}", source)
+        if controller.kind == "raibert" and controller.template.gait != "alternating":
+            raise ConfigError("template.gait", controller.template.gait,
+                              "the Raibert baseline runs alternating legs only", source)
         if options.tracker != "qp":
             raise ConfigError("tracker", options.tracker,
                               f"robot {robot.name!r} (a multibody robot with feet) runs with "
@@ -213,11 +215,16 @@ def _multibody(controller, scenario, options, joystick, com_pos, robot, mass_sca
 
         plant = MujocoPlant(robot, scenario.dt, q0, v0, mass_scale=mass_scale, terrain=terrain)
     wbc.observe(q0, v0)  # the template's first swing starts where the feet are
-    planner = BidPlanner(params, scenario.dt, joystick, foot_start=wbc.foot_positions(),
-                         terrain=terrain)
+    if controller.kind == "raibert":  # on the flat floor only (validation.check_faults)
+        from .baseline.multibody import RaibertMultibodyPlanner
+
+        template = RaibertTemplate(RaibertMultibodyPlanner(
+            params, controller.raibert, scenario.dt, joystick, foot_start=wbc.foot_positions()))
+    else:
+        template = BidTemplate(BidPlanner(params, scenario.dt, joystick,
+                                          foot_start=wbc.foot_positions(), terrain=terrain))
     estimator = PinocchioEstimator(wbc.state, robot.foot_frames)
-    return plant, estimator, BidTemplate(planner), MultibodyTracker(wbc, robot.torque_limits), \
-        robot
+    return plant, estimator, template, MultibodyTracker(wbc, robot.torque_limits), robot
 
 
 def build_controller(controller: ControllerConfig, scenario, options, joystick,

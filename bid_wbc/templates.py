@@ -4,7 +4,9 @@ A template plans from the :class:`~bid_wbc.estimation.RobotState` and its joysti
 loop commands and integrates each tick).  Two are built in:
 
 * :class:`BidTemplate`: the paper's BID planner (:class:`bid_wbc.template.BidPlanner`);
-* :class:`RaibertTemplate`: the Raibert baseline (:class:`bid_wbc.baseline.RaibertPlanner`).
+* :class:`RaibertTemplate`: the Raibert baseline (:class:`bid_wbc.baseline.RaibertPlanner` on
+  the point mass, :class:`bid_wbc.baseline.multibody.RaibertMultibodyPlanner` on a multibody
+  robot).
 
 Trackers read the command's plain fields only; what is the template's own (BID's stance plans,
 Raibert's predicted steps) travels in ``extras`` for the log and the viewers.  A new template is
@@ -110,8 +112,9 @@ class BidTemplate:
 
 
 class RaibertTemplate(BidTemplate):
-    """The Raibert baseline (:mod:`bid_wbc.baseline`) as a :class:`Template`: its ``preview``
-    holds the two predicted steps (:class:`~bid_wbc.baseline.prediction.PredictedStep`)."""
+    """The Raibert baseline (:mod:`bid_wbc.baseline`, point mass or multibody) as a
+    :class:`Template`: its ``preview`` holds the two predicted steps
+    (:class:`~bid_wbc.baseline.prediction.PredictedStep`)."""
 
     def step(self, t: float, state: RobotState) -> TemplateCommand:
         out = self.planner.step(t, state.com_pos, state.com_vel, state.foot_contact, state.feet)

@@ -186,6 +186,13 @@ ADJUST: dict[str, Adjust] = {
         extra=("--duration", "3"), seconds=2),
     "bid-wbc run --robot biped3d --speed 1,0 --duration 10 --push 0,50,0@5:5.3": Adjust(
         "as typed", seconds=7),
+    "bid-wbc run --robot biped3d --controller biped3d_raibert --speed 2,0 --duration 20": Adjust(
+        "its 20 s are tests/test_multibody_raibert.py's run of the same command (the README's "
+        "row and docs/raibert.md): 3 s here", extra=("--duration", "3"), seconds=3),
+    # docs/raibert.md
+    "bid-wbc run --robot biped3d --controller biped3d_raibert --speed 1,0 --duration 20": Adjust(
+        "its 20 s are tests/test_multibody_raibert.py's run of the same command: 3 s here",
+        extra=("--duration", "3"), seconds=3),
     "bid-wbc run --robot bolt --speed 0,0": Adjust("as typed", seconds=10),
     # docs/sweeps.md
     "bid-wbc sweep examples/sweeps/push_map.toml --out sweeps/push_map --workers 1": Adjust(

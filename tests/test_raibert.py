@@ -323,7 +323,9 @@ def test_cli_runs_raibert_and_rejects_bad_values(tmp_path, capsys):
     assert not out_dir.exists()
 
 
-def test_multibody_robot_is_refused_before_anything_runs():
+def test_two_feet_on_a_multibody_robot_is_refused_before_anything_runs():
+    """A multibody robot runs the Raibert baseline on alternating legs only
+    (tests/test_multibody_raibert.py runs it)."""
     with pytest.raises(ConfigError) as info:
-        simulate("raibert", Scenario(duration=0.1), RunOptions(robot="biped3d"))
-    assert info.value.field == "controller"
+        simulate("raibert", Scenario(duration=0.1), RunOptions(robot="biped3d", gait="two_feet"))
+    assert info.value.field == "template.gait"

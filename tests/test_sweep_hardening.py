@@ -257,8 +257,8 @@ UP_FRONT = {  # name: (sweep file, words of the error)
                                       ("tracker = 'projection'", "multibody", '"qp"')),
     "multibody_with_a_leg_limit": ('robot = "biped3d"\n[run]\nmax_leg_length = 1.5\n',
                                    ("run.max_leg_length = 1.5", "multibody", '"none"')),
-    "raibert_on_a_multibody_robot": ('robot = "biped3d"\ncontroller = "raibert"\n',
-                                     ("controller = 'raibert'", "point mass")),
+    "raibert_on_terrain": ('scenario = "stairs_up_down"\ncontroller = "raibert"\n',
+                           ("terrain = 'steps'", "flat floor")),
 }
 
 

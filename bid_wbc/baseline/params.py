@@ -10,7 +10,7 @@ swing-foot lift, first stance leg) and a ``[raibert]`` table::
     placement_gain = 0.18      # k_v of the foot-placement law [s]
 
 The ``[template]`` table of a Raibert file has no BID-only keys (``touchdown_height``,
-``apex_td_min``, ``cmp_nodes``, ``gait``, ``foot_spacing``, ``min_flight_time``): the leg
+``apex_td_min``, ``cmp_nodes``, ``gait``, ``foot_spacing``, ``replan_stance``): the leg
 touches down at its rest length, so :func:`bid_wbc.config.load_controller` sets
 ``touchdown_height = leg_length`` (the touch-down height of a hop in place).
 """
@@ -23,8 +23,12 @@ from ..errors import ConfigError
 from ..tomlio import check_keys, number
 
 RAIBERT_TEMPLATE_KEYS = frozenset({"mass", "gravity", "z_floor", "apex_height", "stance_time",
-                                   "sway_offset", "swing_height", "first_stance_leg"})
-"""The ``[template]`` keys a Raibert controller file may hold (the design values shared with BID)."""
+                                   "sway_offset", "swing_height", "first_stance_leg",
+                                   "min_flight_time", "command_accel", "command_yaw_accel",
+                                   "command_time_constant"})
+"""The ``[template]`` keys a Raibert controller file may hold (the design values shared with BID;
+``min_flight_time``: the sensed touch-down of a multibody robot; ``command_*``: the joystick's
+command shaping, :mod:`bid_wbc.template.steering`)."""
 RAIBERT_TEMPLATE_REQUIRED = ("mass", "apex_height", "stance_time", "sway_offset")
 
 
