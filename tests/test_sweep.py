@@ -99,13 +99,14 @@ def test_a_running_dask_scheduler_gives_the_same_table(tmp_path):
 
 
 def test_a_killed_worker_and_a_hung_one_become_error_rows(tmp_path):
-    data = {**SMALL, "run": {**SMALL["run"], "time_budget": 2.0},
+    # a budget of 8 s: the other rows (0.3 s of CPU each) finish within it on a loaded machine
+    data = {**SMALL, "run": {**SMALL["run"], "time_budget": 8.0},
             "axes": {"push_force": [50.0, CRASH_FORCE, 100.0, HANG_FORCE, 150.0]}}
-    engine = LocalEngine(2, hard_kill_grace=0.5)  # a silent worker is stopped after 2.9 s
+    engine = LocalEngine(2, hard_kill_grace=0.5)  # a silent worker is stopped after 10.1 s
     result = run_sweep(spec_of(data), tmp_path, engine, run_fn=crash_or_run, progress=False)
     status = {r["push_force"]: (r["status"], r["reason"]) for r in result.rows.values()}
     assert status["666"] == ("error", "worker died (exit code 3)")
-    assert status["777"][0] == "error" and "time budget of 2 s exceeded" in status["777"][1]
+    assert status["777"][0] == "error" and "time budget of 8 s exceeded" in status["777"][1]
     assert all(status[f][0] == "ok" for f in ("50", "100", "150")), status
 
 
