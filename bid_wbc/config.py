@@ -49,6 +49,12 @@ class TemplateParams:
     command_accel: float | None = None      # [m/s^2], bid_wbc.template.steering
     command_yaw_accel: float | None = None  # [rad/s^2]
     command_time_constant: float | None = None  # [s]
+    reach_forward: float | None = None   # [m], bid_wbc.template.reach (None: no limit, the paper)
+    reach_inward: float | None = None    # [m]
+    reach_outward: float | None = None   # [m]
+    path_error_max: float | None = None  # [m], Joystick.follow (None: the paper)
+    velocity_error_max: float | None = None  # [m/s], Joystick.absorb (None: the paper)
+    sensed_foot_tolerance: float | None = None  # [m], BidPlanner._foothold (None: the paper)
     source: str | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
@@ -93,6 +99,14 @@ class TemplateParams:
                                           and not isinstance(value, bool)
                                           and 0 < value <= 1000):
                 raise ConfigError(f"template.{name}", value, "must be > 0 and <= 1000", src)
+        reach = (self.reach_forward, self.reach_inward, self.reach_outward)
+        if any(v is not None for v in reach):
+            for name, value in zip(("reach_forward", "reach_inward", "reach_outward"), reach):
+                if not (isinstance(value, (int, float)) and not isinstance(value, bool)
+                        and 0 <= value <= 10):
+                    raise ConfigError(f"template.{name}", value, "must be >= 0 and <= 10 [m] "
+                                      "(give reach_forward, reach_inward and reach_outward "
+                                      "together, or none)", src)
         if not isinstance(self.replan_stance, bool):
             raise ConfigError("template.replan_stance", self.replan_stance,
                               "must be true or false", src)
@@ -139,6 +153,12 @@ _FLOAT_KEYS = {
     "command_accel": dict(strict_min=True, minimum=0.0, maximum=1000.0),
     "command_yaw_accel": dict(strict_min=True, minimum=0.0, maximum=1000.0),
     "command_time_constant": dict(strict_min=True, minimum=0.0, maximum=1000.0),
+    "path_error_max": dict(strict_min=True, minimum=0.0, maximum=10.0),
+    "velocity_error_max": dict(strict_min=True, minimum=0.0, maximum=100.0),
+    "sensed_foot_tolerance": dict(minimum=0.0, maximum=10.0),
+    "reach_forward": dict(minimum=0.0, maximum=10.0),
+    "reach_inward": dict(minimum=0.0, maximum=10.0),
+    "reach_outward": dict(minimum=0.0, maximum=10.0),
 }
 _REQUIRED = ("mass", "apex_height", "touchdown_height", "stance_time", "sway_offset", "apex_td_min")
 

@@ -94,6 +94,43 @@ def test_pushes_are_rejected(speed, force, duration):
     mb.assert_no_fallback_and_torques_within_limits(log, "biped3d")
 
 
+def test_a_40_Ns_backward_push_at_2_m_s():
+    """200 N backwards for 0.2 s (40 N s, 0.8 m/s) at 2 m/s: no fall; the touch-down errors
+    are back under 5 cm within 3 s."""
+    start, end = 6.0, 6.2
+    log = run(2.0, 12.0, push=((-200.0, 0.0, 0.0), start, end))
+    times, com_error, _ = mb.touchdown_errors(log)
+    recovered = times > end + 3.0
+    assert recovered.any() and np.all(com_error[recovered] < 0.05)
+    mb.assert_no_fallback_and_torques_within_limits(log, "biped3d")
+
+
+def step_scenario(tmp_path, keyframes, duration: float) -> str:
+    """A scenario file as a user writes it: the joystick's keyframes held (``"step"``)."""
+    path = tmp_path / "steps.toml"
+    rows = ", ".join("[" + ", ".join(f"{x:g}" for x in row) + "]" for row in keyframes)
+    path.write_text(f'description = "joystick steps"\nduration = {duration:g}\ndt = 0.001\n'
+                    f'[joystick]\ninterpolation = "step"\nkeyframes = [{rows}]\n')
+    return str(path)
+
+
+@pytest.mark.parametrize("keyframes", [
+    [[0.0, 3.0, 0.0, 0.0], [6.0, 0.0, 0.0, 0.0]],     # 3 m/s, then a stop at 6 s
+    [[0.0, 2.0, 0.0, 0.0], [6.0, 0.0, 2.0, 0.0]],     # 2 m/s forward, then 2 m/s sideways
+], ids=["stop", "forward_to_sideways"])
+def test_joystick_steps(tmp_path, keyframes):
+    """``bid-wbc run --robot biped3d --scenario steps.toml`` with the joystick stepped at 6 s:
+    no fall, and the CoM ends at the last command (mean velocity of the last 2 s)."""
+    result = simulate("biped3d", step_scenario(tmp_path, keyframes, 12.0),
+                      RunOptions(robot="biped3d"))
+    assert result.summary["status"] == "ok", result.summary["reason"]
+    log = result.log
+    late = log["t"] >= 10.0
+    velocity = log["com_vel"][late, :2].mean(axis=0)
+    assert np.linalg.norm(velocity - keyframes[-1][1:3]) < 0.25
+    mb.assert_no_fallback_and_torques_within_limits(log, "biped3d")
+
+
 def test_default_scenarios_joystick_runs_on_the_biped():
     """The default scenario's joystick (accelerate to 2 m/s, turn at 0.5 rad/s).  Its 150 N
     push after the turn points along the heading; the biped does not survive it yet (the

@@ -34,6 +34,7 @@ from .ground import plan_on_terrain
 from .horizontal import CmpNodes
 from .phase import Phase, PhaseMachine, other_leg
 from .polynomials import position_rows
+from .reach import FootReach
 from .replan import expected_state, push_only, replan_stance, replanning
 from .stance import StancePlan, plan_stance
 from .steering import LEFT, RIGHT, Joystick
@@ -78,6 +79,19 @@ class TemplateOutput(NamedTuple):
     com_td_target: np.ndarray
 
 
+def _within(centre: np.ndarray, radius: float):
+    """The foothold function that moves a mean CMP (2,) [m] to within ``radius`` [m] of
+    ``centre`` (2,) [m] along the line between them."""
+    def foothold(cmp_mean: np.ndarray) -> tuple[float, float]:
+        miss = np.asarray(cmp_mean, dtype=float) - centre
+        size = float(np.hypot(*miss))
+        if size <= radius:
+            return float(cmp_mean[0]), float(cmp_mean[1])
+        point = centre + miss * (radius / size)
+        return float(point[0]), float(point[1])
+    return foothold
+
+
 class BidPlanner:
     """The BID running template (paper Sec. III) for one robot.
 
@@ -111,11 +125,13 @@ class BidPlanner:
         self.lift_pos = np.array(foot_start, dtype=float).reshape(2, 3)
         self.lift_time = np.array([t0, t0])
         self._td_target: np.ndarray | None = None
+        self._td_velocity: np.ndarray | None = None  # planned CoM velocity (2,) at touch-down
         self._expected: tuple[np.ndarray, np.ndarray] | None = None  # replan_stance: see replan
         self.terrain = terrain
         self._first_ground: float | None = None  # terrain: ground under the next foot [m]
         self._td_height = -np.inf  # terrain: CoM height of the predicted touch-down [m]
-        self._plans: dict[tuple, StancePlan] = {}  # flat-floor plans kept, see _plan_flat
+        self._plans: dict[tuple, tuple[StancePlan, bytes]] = {}  # kept plans, see _plan_flat
+        self.reach = FootReach.of(params)  # None: the paper's template (no leg to reach with)
 
     def _foot_offset(self, leg: int) -> np.ndarray:
         """Two-foot gait: offset of the foot of ``leg`` from the stance point, along the
@@ -145,35 +161,54 @@ class BidPlanner:
               t_now: float, z_ground: float | None = None, z_next: float | None = None,
               foot: np.ndarray | None = None, prefer: bool = False) -> StancePlan:
         if self.terrain is None:
-            return self._plan_flat(leg, t_start, pos, vel, t_now)
+            return self._plan_flat(leg, t_start, pos, vel, t_now, foot)
         return plan_on_terrain(self.params, self.nodes, self.terrain, leg, t_start, pos, vel,
                                self._target(t_now), z_ground, z_next, foot,
                                float(np.hypot(*self.joystick.vel)), prefer)
 
     def _plan_flat(self, leg: int, t_start: float, pos: np.ndarray, vel: np.ndarray,
-                   t_now: float) -> StancePlan:
+                   t_now: float, foot: np.ndarray | None = None) -> StancePlan:
         """:func:`plan_stance` on the flat floor, reusing an earlier plan of the same inputs.
 
         ``plan_stance`` is a pure function of ``(leg, t_start, pos, vel)`` and of the one
         target it asks ``target_fn`` for, at the plan's next touch-down: a kept plan of the
-        same ``(leg, t_start [s], pos [m], vel [m/s])`` to the bit is returned when that target
-        is still the same to the bit (``params`` and ``nodes`` are the planner's, fixed).  The
+        same ``(leg, t_start [s], pos [m], vel [m/s])`` and heading (the reach is in its frame)
+        to the bit is returned when that target is still the same to the bit (``params`` and
+        ``nodes`` are the planner's, fixed); a plan at a sensed ``foot`` is not kept.  The
         stance previews hit (the same two plans every stance tick while the joystick's targets
         hold still); a flight replan never does, so flight ticks plan without the bookkeeping.
         """
         target_fn = self._target(t_now)
-        if self.machine.phase is not Phase.STANCE:
-            return plan_stance(self.params, self.nodes, leg, t_start, pos, vel, target_fn)
-        key = (leg, t_start, pos.tobytes(), vel.tobytes())
-        plan = self._plans.get(key)
-        if plan is not None and (target_fn(plan.t_next_touchdown, other_leg(leg)).tobytes()
-                                 == plan.target_next.tobytes()):
-            return plan
-        plan = plan_stance(self.params, self.nodes, leg, t_start, pos, vel, target_fn)
+        foothold = self._foothold(leg, pos, vel, foot, t_start - t_now)
+        if self.machine.phase is not Phase.STANCE or foot is not None:
+            return plan_stance(self.params, self.nodes, leg, t_start, pos, vel, target_fn,
+                               foothold=foothold)
+        key = (leg, t_start, pos.tobytes(), vel.tobytes(), self.joystick.yaw,
+               self.joystick.yaw_rate)
+        kept = self._plans.get(key)
+        if kept is not None and (target_fn(kept[0].t_next_touchdown, other_leg(leg)).tobytes()
+                                 == kept[1]):
+            return kept[0]
+        plan = plan_stance(self.params, self.nodes, leg, t_start, pos, vel, target_fn,
+                           foothold=foothold)
         if len(self._plans) >= _KEPT_PLANS:
             self._plans.clear()
-        self._plans[key] = plan
+        self._plans[key] = (plan, target_fn(plan.t_next_touchdown, other_leg(leg)).tobytes())
         return plan
+
+    def _foothold(self, leg: int, pos: np.ndarray, vel: np.ndarray,
+                  foot: np.ndarray | None, horizon: float):
+        """Where a stance of ``leg`` from the touch-down state ``pos``, ``vel`` must have its
+        mean CMP: within ``sensed_foot_tolerance`` [m] of the sensed ``foot`` (at a touch-down:
+        a foot that landed off its target moves the plan's CMP to it, not the QP's force to the
+        plan; a small miss is left to the QP's centre of pressure), within the leg's reach
+        (``reach_*``), or anywhere (None: the paper)."""
+        if foot is not None:
+            return _within(np.asarray(foot[:2], dtype=float), self.params.sensed_foot_tolerance)
+        if self.reach is None:
+            return None
+        yaw = self.joystick.yaw + self.joystick.yaw_rate * horizon  # the heading at touch-down
+        return self.reach.foothold(leg, pos, vel, yaw, self.params.stance_time)
 
     def _next_after(self, plan: StancePlan, t_now: float) -> StancePlan:
         pos, vel = plan.next_touchdown_state(self.params.gravity)
@@ -212,8 +247,26 @@ class BidPlanner:
             return first, self._next_after(first, t)
         td = predict_touchdown(com_pos, com_vel, p.z_floor, p.touchdown_height, p.apex_td_min,
                                p.gravity)
+        self._td_height = p.z_floor + td.dz_touchdown
+        self._absorb(td.vel)
+        self._follow(td.pos, td.dt_touchdown, self.machine.next_leg)
         first = self._plan(self.machine.next_leg, t + td.dt_touchdown, td.pos, td.vel, t)
         return first, self._next_after(first, t)
+
+    def _absorb(self, vel_td: np.ndarray) -> None:
+        """With ``velocity_error_max``, a touch-down velocity ``vel_td`` [m/s] that differs from
+        the one the last stance planned by more than it moves the shaped command by the excess
+        (:meth:`~bid_wbc.template.steering.Joystick.absorb`), once."""
+        limit = self.params.velocity_error_max
+        if limit is not None and self._td_velocity is not None and self.joystick.shaped:
+            self._td_velocity = self._td_velocity + self.joystick.absorb(
+                np.asarray(vel_td[:2]) - self._td_velocity, limit)
+
+    def _follow(self, com_xy: np.ndarray, horizon: float, leg: int) -> None:
+        """With ``path_error_max``, the joystick's path follows a CoM pushed off it
+        (:meth:`~bid_wbc.template.steering.Joystick.follow`)."""
+        if self.params.path_error_max is not None:
+            self.joystick.follow(com_xy, horizon, leg, self.sway, self.params.path_error_max)
 
     def step(self, t: float, com_pos: np.ndarray, com_vel: np.ndarray,
              foot_contact: np.ndarray | None = None,
@@ -267,7 +320,13 @@ class BidPlanner:
             if touched:
                 machine.start_stance()
                 if terrain is None:
-                    self.stance = self._plan(machine.next_leg, t, com_pos, com_vel, t)
+                    self._absorb(com_vel)
+                    self._follow(com_pos, 0.0, machine.next_leg)
+                    sensed = feet[machine.next_leg] if (p.sensed_foot_tolerance is not None
+                                                        and feet is not None
+                                                        and not two_feet) else None
+                    self.stance = self._plan(machine.next_leg, t, com_pos, com_vel, t,
+                                             foot=sensed)
                 else:  # the stance stands where its foot (two feet: their middle) touched
                     foot = np.mean(feet, axis=0) if two_feet else feet[machine.next_leg]
                     self.stance = self._plan(machine.next_leg, t, com_pos, com_vel, t,
@@ -312,16 +371,18 @@ class BidPlanner:
                 foot_refs[leg], foot_vel[leg], foot_acc[leg] = swing_state(
                     self.lift_pos[leg], plan.foot, self.lift_time[leg], plan.t_start, t,
                     self._lift_height(leg, plan.foot))
-                if terrain is not None and stance is None and plan is first \
+                if feet is not None and stance is None and plan is first \
                         and z < self._td_height:
-                    # late: the ground is lower than planned; the leg keeps its touch-down
-                    # length and the foot reaches down with the falling CoM until it touches
+                    # late: no contact where the touch-down was planned (lower ground, a swing
+                    # foot that lags); the leg keeps its touch-down length and the foot reaches
+                    # down with the falling CoM until it touches
                     foot_refs[leg, 2] -= self._td_height - z
             if stance is not None:
                 foot_refs[stance.leg] = stance.foot
             stance_legs = (stance.leg,) if stance is not None else ()
         if stance is not None:
-            self._td_target = stance.next_touchdown_state(p.gravity)[0]
+            self._td_target, td_velocity = stance.next_touchdown_state(p.gravity)
+            self._td_velocity = td_velocity[:2]
             td_target = self._td_target
         elif self._td_target is not None:
             td_target = self._td_target

@@ -9,12 +9,11 @@ from ..config import TemplateParams
 from .flight import time_to_touchdown, touchdown_height
 from .horizontal import CmpNodes, focus_horizontal
 from .polynomials import acceleration_row, position_row, position_rows, velocity_row
+from .reach import FootholdFn
 from .vertical import plan_vertical
 
 TargetFn = Callable[[float, int], np.ndarray]
 """(absolute touch-down time [s], leg) -> desired CoM position (2,) [m] at that touch-down."""
-FootholdFn = Callable[[np.ndarray], tuple[float, float]]
-"""mean CMP (2,) [m] of a planned stance -> the foothold (x, y) [m] it must move to."""
 
 
 class StanceGround(NamedTuple):

@@ -117,3 +117,29 @@ class Joystick:
         offset = sway_sign(leg) * sway_offset
         return np.array([self.pos[0] + dx - math.sin(yaw) * offset,
                          self.pos[1] + dy + math.cos(yaw) * offset])
+
+    def follow(self, com_xy: np.ndarray, horizon: float, leg: int, sway_offset: float,
+               max_error: float) -> None:
+        """Move the nominal path so that the CoM position ``com_xy`` (2,) [m] expected at a
+        touch-down of ``leg`` ``horizon`` seconds ahead lies within ``max_error`` [m] of its
+        target (:meth:`touchdown_target`): the path follows a robot pushed off it, and each
+        stance's dead-beat return to the path is at most ``max_error``."""
+        error = np.asarray(com_xy, dtype=float)[:2] - self.touchdown_target(horizon, leg,
+                                                                           sway_offset)
+        size = math.hypot(error[0], error[1])
+        if size > max_error:
+            self.pos += error * (1.0 - max_error / size)
+
+    def absorb(self, vel_error: np.ndarray, max_error: float) -> np.ndarray:
+        """Take the part of a CoM velocity error ``vel_error`` (2,) [m/s, world] beyond
+        ``max_error`` [m/s] into the commanded velocity: the shaped command then returns to the
+        typed one at ``max_accel`` instead of a stance having to undo a push at once.  Returns
+        the part taken (2,) [m/s, world]."""
+        error = np.asarray(vel_error, dtype=float)[:2]
+        size = math.hypot(error[0], error[1])
+        if size <= max_error:
+            return np.zeros(2)
+        excess = error * (1.0 - max_error / size)
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        self.vel += (c * excess[0] + s * excess[1], -s * excess[0] + c * excess[1])
+        return excess
