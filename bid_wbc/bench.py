@@ -99,25 +99,21 @@ def _hop_scenario(duration: float):
 @contextmanager
 def _recorded_wbc_ticks(ticks: list):
     """While active, every ``MultibodyController.solve`` appends ``(q, v, command)``: the state
-    of the ``observe`` before it and the command (copies)."""
+    its robot state was last updated with (by the loop's estimator, or ``observe``) and the
+    command (copies)."""
     from .wbc.multibody import MultibodyController as cls
 
-    observe, solve = cls.observe, cls.solve
-    last: list = [None]
-
-    def recording_observe(self, q, v):
-        last[0] = (np.array(q, dtype=float), np.array(v, dtype=float))
-        return observe(self, q, v)
+    solve = cls.solve
 
     def recording_solve(self, command):
-        ticks.append((*last[0], copy.deepcopy(command)))
+        ticks.append((self.state.q.copy(), self.state.v.copy(), copy.deepcopy(command)))
         return solve(self, command)
 
-    cls.observe, cls.solve = recording_observe, recording_solve
+    cls.solve = recording_solve
     try:
         yield
     finally:
-        cls.observe, cls.solve = observe, solve
+        cls.solve = solve
 
 
 def multibody_states(controller: str, gait: str, duration: float = 2.0) -> list[tuple]:

@@ -94,3 +94,19 @@ def test_reference_runs_the_point_mass_like_the_package():
     # the reference moves forward with the joystick like the package (2 m/s from 3 s on)
     x_ours = log["com_pos"][-1, 0] + log["com_vel"][-1, 0] * 1e-3
     assert abs(theirs["com_pos"][0] - x_ours) < 0.01
+
+
+def test_the_multibody_tick_benchmark_replays_the_runs_states():
+    """The whole-body tick is timed on the states a run went through: the recorded (q, v) of
+    each tick is the simulator's state of that tick in the run's log."""
+    from bid_wbc.bench import _hop_scenario, _recorded_wbc_ticks
+    from bid_wbc.run import RunOptions, simulate
+
+    ticks: list = []
+    with _recorded_wbc_ticks(ticks):
+        result = simulate("biped3d_hop", _hop_scenario(0.2),
+                          RunOptions(robot="biped3d", gait="two_feet"))
+    q_log = result.log["q"]
+    assert len(ticks) == len(q_log) == 200
+    assert all(np.array_equal(q, q_log[i]) for i, (q, _, _) in enumerate(ticks))
+    assert len({q.tobytes() for q, _, _ in ticks}) == len(ticks)
