@@ -173,7 +173,7 @@ def build_run(controller: ControllerConfig, scenario, options, joystick, com_pos
     mass_scale = 1.0 + faults.mass_error / 100.0
     if robot is not None and robot.contact_model == "rigid_foot":
         plant, estimator, template, tracker, robot = _multibody(
-            controller, scenario, options, joystick, com_pos, robot, mass_scale)
+            controller, scenario, options, joystick, com_pos, robot, mass_scale, faults=faults)
     else:
         plant, estimator, template, tracker = _point_mass(
             controller, scenario, options, joystick, com_pos, robot, mass_scale, faults)
@@ -192,7 +192,7 @@ def build_run(controller: ControllerConfig, scenario, options, joystick, com_pos
 
 
 def _multibody(controller, scenario, options, joystick, com_pos, robot, mass_scale,
-               with_plant=True):
+               with_plant=True, faults: Faults | None = None):
     from .template import BidPlanner
     from .wbc.multibody import MultibodyController
 
@@ -213,7 +213,10 @@ def _multibody(controller, scenario, options, joystick, com_pos, robot, mass_sca
     elif with_plant:
         from .sim.mujoco_plant import MujocoPlant
 
-        plant = MujocoPlant(robot, scenario.dt, q0, v0, mass_scale=mass_scale, terrain=terrain)
+        floor = {} if faults is None else dict(floor_height=faults.floor_height,
+                                               floor_step=faults.floor_step)
+        plant = MujocoPlant(robot, scenario.dt, q0, v0, mass_scale=mass_scale, terrain=terrain,
+                            **floor)
     wbc.observe(q0, v0)  # the template's first swing starts where the feet are
     if controller.kind == "raibert":  # on the flat floor only (validation.check_faults)
         from .baseline.multibody import RaibertMultibodyPlanner
@@ -223,6 +226,11 @@ def _multibody(controller, scenario, options, joystick, com_pos, robot, mass_sca
     else:
         template = BidTemplate(BidPlanner(params, scenario.dt, joystick,
                                           foot_start=wbc.foot_positions(), terrain=terrain))
+        if terrain is None and faults is not None and faults.floor_step >= 1 \
+                and faults.floor_height != 0.0:
+            from .sensed_ground import SensedGroundTemplate
+
+            template = SensedGroundTemplate(template, params.z_floor)
     estimator = PinocchioEstimator(wbc.state, robot.foot_frames)
     return plant, estimator, template, MultibodyTracker(wbc, robot.torque_limits), robot
 

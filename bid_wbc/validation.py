@@ -9,7 +9,7 @@ runs and before anything is written.
   :data:`MAX_TICKS`), the stance lasting at least two control periods, the initial CoM above
   the floor, a robot the loop can simulate and, with the QP, the ``[wbc]`` settings and the
   template mass equal to the robot's; the run's faults (scenario and options) only those the
-  loop applies (no floor change yet).
+  loop applies (no floor change in Drake).
 * :class:`Outputs`: ``--out DIR`` and ``--html FILE`` checked (and ``DIR`` created) before the
   run, written to temporary files and renamed into place only when all of them are complete;
   an error or Ctrl-C removes what was staged (and ``DIR`` when it was created for this run).
@@ -54,19 +54,17 @@ def check_run(controller, scenario, options) -> None:
 def check_faults(scenario, options, controller=None) -> None:
     """The run's floor change (the scenario's faults overridden by the options') and terrain
     need a plant and a template that model the ground: the floor change runs on the point mass
-    with the BID template; the Raibert baseline runs on the flat floor only."""
+    and in MuJoCo with the BID template (not in Drake); the Raibert baseline runs on the flat
+    floor only."""
     from .sim.faults import merge
 
     faults = merge(scenario.faults, options.faults)
     floor_fault = faults.floor_step >= 1 and faults.floor_height != 0.0
     terrain = scenario.terrain is not None and not scenario.terrain.is_flat
-    if floor_fault and str(options.robot) != "point_mass_biped":
-        from .robot import load_robot
-
-        if load_robot(options.robot).contact_model == "rigid_foot":
-            raise ConfigError("faults.floor_height", faults.floor_height,
-                              "the floor change runs on the point mass only (0 for robot "
-                              f"{str(options.robot)!r})")
+    if floor_fault and getattr(options, "engine", "mujoco") == "drake":
+        raise ConfigError("faults.floor_height", faults.floor_height,
+                          "the floor change runs on the point mass and in MuJoCo, not in Drake "
+                          "(0 with --engine drake)")
     if controller is not None and controller.kind != "bid" and (floor_fault or terrain):
         field, value = ("terrain", scenario.terrain.kind) if terrain \
             else ("faults.floor_height", faults.floor_height)

@@ -310,10 +310,11 @@ def test_a_faults_key_that_is_not_a_table(tmp_path):
     assert info.value.field == "faults"
 
 
-def test_the_floor_change_needs_the_point_mass(tmp_path, capsys):
-    """The floor change is a fault of the point-mass plant: a scenario's, the options' and the
-    CLI's floor change run there (the feet land on the changed floor, tests/test_terrain.py);
-    with a multibody robot or the Raibert baseline it is one line naming the field."""
+def test_the_floor_change_needs_a_plant_with_a_moving_floor(tmp_path, capsys):
+    """The floor change is a fault of the point-mass plant and of MuJoCo: a scenario's, the
+    options' and the CLI's floor change run there (the feet land on the changed floor,
+    tests/test_terrain.py, tests/test_multibody_floor_change.py); in Drake or with the Raibert
+    baseline it is one line naming the field."""
     path = scenario_file(tmp_path, "floor_height = 0.05\nfloor_step = 2")
     result = simulate("paper", load_scenario(path).with_overrides(duration=1.5),
                       RunOptions(tracker="projection"))
@@ -322,8 +323,8 @@ def test_the_floor_change_needs_the_point_mass(tmp_path, capsys):
     feet = [result.log["foot_pos"][k, result.log["stance_leg"][k], 2] for k in first]
     assert feet[0] == 0.0 and np.allclose(feet[1:], 0.05) and len(feet) >= 2
     with pytest.raises(ConfigError) as info:
-        simulate("biped3d", load_scenario(path), RunOptions(robot="biped3d"))
-    assert info.value.field == "faults.floor_height" and "point mass" in str(info.value)
+        simulate("biped3d", load_scenario(path), RunOptions(robot="biped3d", engine="drake"))
+    assert info.value.field == "faults.floor_height" and "Drake" in str(info.value)
     with pytest.raises(ConfigError) as info:
         simulate("raibert", load_scenario(path), RunOptions(tracker="projection"))
     assert info.value.field == "faults.floor_height" and "Raibert" in str(info.value)

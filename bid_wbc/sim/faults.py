@@ -23,8 +23,9 @@ fault; the log's ``com_pos``, ``com_vel`` stay true), the plant in :class:`Delay
 the plant is built with the mass error and the moving floor.  Each tick draws six standard normals
 (position x, y, z, then velocity x, y, z) when a noise level is > 0, and scales them by the
 levels (so runs with the same seed and different levels share one noise sequence).  The
-floor change moves the point-mass plant's ground (:class:`bid_wbc.sim.ground.PlantGround`);
-the template keeps planning for its own floor.
+floor change moves the point-mass plant's ground (:class:`bid_wbc.sim.ground.PlantGround`) and
+MuJoCo's (:mod:`bid_wbc.sim.mujoco_floor`; not Drake's); the template is not told (a multibody
+robot's plans on the ground its feet sense, :mod:`bid_wbc.sensed_ground`).
 
 Runtime pieces: :class:`MeasurementError` (the per-tick CoM offsets), :class:`DelayLine`
 (the command queue) and :class:`DelayedPlant`; :func:`merge` (a scenario's faults overridden by

@@ -56,12 +56,14 @@ def _urdf_text(robot: RobotModel) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
-def build_mujoco_model(robot: RobotModel, dt: float,
-                       terrain=None) -> tuple[mujoco.MjModel, int]:
+def build_mujoco_model(robot: RobotModel, dt: float, terrain=None,
+                       floor_height: float | None = None) -> tuple[mujoco.MjModel, int]:
     """The MuJoCo model of ``robot`` and the number of MuJoCo steps per control period ``dt``.
 
     ``terrain``: a :class:`bid_wbc.terrain.Terrain` added to the world as geometry touched by
     the feet like the floor (:func:`add_terrain`); None or flat: the floor plane at z = 0.
+    ``floor_height`` [m]: also the same ground this much higher, for a floor change
+    (:mod:`bid_wbc.sim.mujoco_floor`; the feet touch only the old ground at first).
 
     Raises:
         ConfigError: ``mujoco.timestep`` when ``dt`` is not a whole multiple of it; ``root_joint``
@@ -115,6 +117,10 @@ def build_mujoco_model(robot: RobotModel, dt: float,
                             pos=[0.0, 0.0, floor_z], rgba=[0.85, 0.85, 0.85, 1.0], **ground)
     if terrain is not None and not terrain.is_flat:
         add_terrain(spec, terrain, ground)
+    if floor_height is not None:
+        from .mujoco_floor import add_changed_floor
+
+        add_changed_floor(spec, terrain, floor_height, ground, add_terrain)
     for joint, limit in zip(robot.actuated_joints, robot.torque_limits):
         limited = bool(np.isfinite(limit))
         spec.add_actuator(name=joint, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT,
@@ -135,8 +141,8 @@ TERRAIN_STEP_WIDTH = 4.0
 """Width across the path of a step of a steps terrain in MuJoCo [m]."""
 
 
-def add_terrain(spec: mujoco.MjSpec, terrain, contact: dict) -> int:
-    """Add ``terrain``'s solids to ``spec``'s world (``terrain_<i>``, each from the floor (or a
+def add_terrain(spec: mujoco.MjSpec, terrain, contact: dict, prefix: str = "terrain_") -> int:
+    """Add ``terrain``'s solids to ``spec``'s world (``<prefix><i>``, each from the floor (or a
     stone's void) up to its top) with the floor's ``contact`` settings; returns their number.
     Steps become boxes across the path, stones cylinders or boxes, boxes boxes."""
     solids = []  # (type, size, centre)
@@ -154,7 +160,7 @@ def add_terrain(spec: mujoco.MjSpec, terrain, contact: dict) -> int:
         else:
             solids.append((box, [patch.half[0], patch.half[1], half_depth], centre))
     for i, (kind, size, centre) in enumerate(solids):
-        spec.worldbody.add_geom(name=f"terrain_{i}", type=kind, size=size, pos=centre,
+        spec.worldbody.add_geom(name=f"{prefix}{i}", type=kind, size=size, pos=centre,
                                 rgba=[0.55, 0.6, 0.68, 1.0], **contact)
     return len(solids)
 

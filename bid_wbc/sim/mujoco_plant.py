@@ -9,6 +9,10 @@ Sensors (:meth:`MujocoPlant.measure`): ``q``, ``v`` in Pinocchio's convention; p
 any of its geoms touched the floor in the last MuJoCo step, and the total ground force on it
 (world frame [N], the force ON the foot), averaged over the steps of the last period (so
 ``foot_force * dt`` is the period's ground impulse).
+
+With ``floor_height`` and ``floor_step`` (the floor-change fault, ``Faults``) the model has the
+changed ground too and :class:`~bid_wbc.sim.mujoco_floor.FloorChange` moves the feet onto it
+from the ``floor_step``-th touch-down on (``plant.floor``; None without the fault).
 """
 from __future__ import annotations
 
@@ -54,19 +58,26 @@ class MujocoPlant:
         v0: (nv,) initial Pinocchio velocity (default zero).
         mass_scale: every body's mass and rotational inertia is the URDF's times this factor
             (> 0; a mass error of the plant: the CoM of each body stays where it is).
+        terrain: the scenario's :class:`bid_wbc.terrain.Terrain` (None: the flat floor at 0).
+        floor_height, floor_step: the floor change [m] from this touch-down on
+            (:mod:`bid_wbc.sim.mujoco_floor`; 0: none).
 
     Attributes:
         dt: control period [s].
         model, data: the ``mujoco.MjModel`` / ``mujoco.MjData``.
         substeps: MuJoCo steps per control period.
         state_map: the :class:`~bid_wbc.sim.mujoco_model.StateMap` (q, v) <-> (qpos, qvel).
+        floor: the :class:`~bid_wbc.sim.mujoco_floor.FloorChange` (None without one).
     """
 
     def __init__(self, robot: RobotModel, dt: float, q0: np.ndarray, v0: np.ndarray | None = None,
-                 mass_scale: float = 1.0, terrain=None):
+                 mass_scale: float = 1.0, terrain=None, floor_height: float = 0.0,
+                 floor_step: int = 0):
         self.robot = robot
         self.dt = float(dt)
-        self.model, self.substeps = build_mujoco_model(robot, dt, terrain)
+        change = floor_step >= 1 and floor_height != 0.0
+        self.model, self.substeps = build_mujoco_model(robot, dt, terrain,
+                                                       floor_height if change else None)
         self.data = mujoco.MjData(self.model)
         if mass_scale != 1.0:
             scale_masses(self.model, self.data, mass_scale)
@@ -92,6 +103,16 @@ class MujocoPlant:
         self._force = np.zeros((2, 3))
         self._force_sum = np.zeros((2, 3))
         self.applied_command = np.zeros(model.nu)  # the torques of the last step [N m]
+        self.floor = None
+        if change:
+            from ..terrain import flat
+            from .ground import PlantGround
+            from .mujoco_floor import FloorChange
+
+            ground = PlantGround(terrain if terrain is not None else flat(0.0), floor_height,
+                                 floor_step)
+            self.floor = FloorChange(model, [np.flatnonzero(self._geom_foot == leg)
+                                             for leg in (0, 1)], ground)
         self.reset(q0, v0)
 
     # ------------------------------------------------------------------ Plant protocol
@@ -115,6 +136,8 @@ class MujocoPlant:
         self._contact[:] = False
         self._accumulate_contacts()
         self._force[:] = self._force_sum
+        if self.floor is not None:
+            self.floor.reset(self._contact, self.data.time)
 
     def measure(self) -> Measurement:
         """q, v (Pinocchio), foot contact flags and ground forces on the feet (world, [N])."""
@@ -134,6 +157,8 @@ class MujocoPlant:
             self._contact[:] = False
             self._accumulate_contacts()
         np.multiply(self._force_sum, 1.0 / self.substeps, out=self._force)
+        if self.floor is not None:
+            self.floor.update(self.data, self._contact)
         if self.data.warning[_BAD_QACC].number != bad and self.diverged is None:
             # MuJoCo resets the state after a non-finite acceleration: that is no motion
             self.diverged = (f"MuJoCo's integration diverged at t = {self.data.time:.3f} s "
