@@ -32,6 +32,7 @@ other jobs' load (load average 5) it took 7.5 minutes, the reproduce lines 70-77
 """
 from __future__ import annotations
 
+import math
 import os
 import re
 import shlex
@@ -75,8 +76,8 @@ SAME_RUN = ("the first line's run ('bid-wbc run', as typed: 12 s) with this opti
 MULTIBODY_LOG = "run --robot biped3d --controller biped3d --speed 0,0 --duration 1 --out out"
 SHORT_SPECS = ("a shortened sweep file: the shipped examples/sweeps/*.toml written into the "
                "folder with each grid axis cut to its two ends ({min, max, count} -> count = 2, "
-               "a list -> its first and last values) and a random sample to 4 points "
-               "(shorten_spec; the push map: 8 runs): its 144 runs took 65 s of both cores, "
+               "a list -> its first and last values; its first only where 8 runs would be "
+               "exceeded) and a random sample to 4 points (shorten_spec; the push map: 8 runs): its 144 runs took 65 s of both cores, "
                "over a third of this file's budget; the command line itself runs as typed, on "
                "the file of that path")
 
@@ -186,6 +187,8 @@ ADJUST: dict[str, Adjust] = {
         extra=("--duration", "3"), seconds=2),
     "bid-wbc run --robot biped3d --speed 1,0 --duration 10 --push 0,50,0@5:5.3": Adjust(
         "as typed", seconds=7),
+    "bid-wbc run --robot biped3d --speed 2,0 --duration 12 --push -200,0,0@6:6.2": Adjust(
+        "as typed (a shorter run would end before the push)", seconds=15),
     "bid-wbc run --robot biped3d --controller biped3d_raibert --speed 2,0 --duration 20": Adjust(
         "its 20 s are tests/test_multibody_raibert.py's run of the same command (the README's "
         "row and docs/raibert.md): 3 s here", extra=("--duration", "3"), seconds=3),
@@ -438,17 +441,27 @@ JOBS, WHERE = build_jobs(CASES)
 
 # --------------------------------------------------------------------------- inputs
 def shorten_spec(text: str) -> str:
-    """A sweep file with each grid axis cut to its two ends and a random sample to 4 points."""
+    """A sweep file with each grid axis cut to its two ends and a random sample to 4 points;
+    where that still leaves more than 8 runs (three axes and two controllers), the axes given
+    as a list keep their first value only."""
     spec = tomllib.loads(text)
     random = spec.get("sample", {}).get("mode") == "random"
     if random:
         spec["sample"]["count"] = min(4, spec["sample"]["count"])
     else:
-        for name, axis in spec.get("axes", {}).items():
+        axes = spec.get("axes", {})
+        for name, axis in axes.items():
             if isinstance(axis, dict) and "count" in axis:
                 axis["count"] = min(2, axis["count"])
             elif isinstance(axis, list) and len(axis) > 2:
-                spec["axes"][name] = [axis[0], axis[-1]]
+                axes[name] = [axis[0], axis[-1]]
+        controllers = spec.get("controller", "")
+        runs = math.prod(a["count"] if isinstance(a, dict) else len(a) for a in axes.values()) \
+            * (len(controllers) if isinstance(controllers, list) else 1)
+        if runs > 8:
+            for name, axis in axes.items():
+                if isinstance(axis, list):
+                    axes[name] = axis[:1]
     return dump_toml(spec)
 
 

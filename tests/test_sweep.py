@@ -205,6 +205,9 @@ def test_a_rerun_resumes(tables, tmp_path):
     ({"run": {"max_leg_length": "long"}}, "run.max_leg_length"),
     ({"controller": []}, "controller"),
     ({"extra": 1}, "sweep.extra"),
+    ({"reference": {"push_impulse": -40.0, "label": "x"}}, "reference.push_impulse"),
+    ({"reference": {"push_impulse": 40.0, "label": ""}}, "reference.label"),
+    ({"reference": {"push_impulse": 40.0, "label": "x", "speed": 3.5}}, "reference.speed"),
 ])
 def test_spec_errors_name_the_field(change, field):
     with pytest.raises(ConfigError) as err:
@@ -243,6 +246,25 @@ def test_cli_sweep_and_report(tables, tmp_path, capsys, monkeypatch):
     images = sorted(p.name for p in (tmp_path / "docs" / "img" / "robustness").glob("*.png"))
     assert images == ["one_curves.png", "one_push_force_push_angle.png",
                       "one_push_force_push_phase.png"]
+    assert "Reference" not in text
+
+
+def test_the_reference_push_is_drawn_at_its_force(tmp_path):
+    """``[reference] push_impulse = 5`` with 0.1 s pushes: the report names 50 N, and the
+    maps' dashed line lies at the 50 N row (grid rows 0, 50, 5000 N: position 1)."""
+    from bid_wbc.sweep.report import _tick_position, reference_force, write_report
+
+    data = {**SMALL, "axes": {"push_force": [0.0, 50.0, 5000.0], "push_angle": [90.0, 270.0]},
+            "reference": {"push_impulse": 5.0, "label": "a published push"}}
+    run_sweep(spec_of(data), tmp_path / "ref", LocalEngine(1), progress=False)
+    write_report([tmp_path / "ref"], tmp_path / "docs")
+    text = (tmp_path / "docs" / "robustness.md").read_text()
+    assert "Reference (the dashed line on the maps): a published push (5 N s, 50 N" in text
+    spec = spec_of(data).to_dict()
+    assert reference_force(spec) == pytest.approx(50.0)
+    assert _tick_position(50.0, ["0", "50", "5000"]) == pytest.approx(1.0)
+    assert _tick_position(400.0, ["100", "200", "300", "400", "500", "600"]) == \
+        pytest.approx(3.0)
 
 
 def test_progress_line_has_counts_and_an_eta():
@@ -278,6 +300,15 @@ def test_shipped_sweep_files():
     assert floor.axis_names == ["speed", "floor_height"] or set(floor.axis_names) == {
         "speed", "floor_height"}
     assert floor.fixed["floor_step"] == 6
+    biped = load_sweep(folder / "biped3d_push_map.toml")
+    assert biped.robot == "biped3d" and biped.tracker == "qp"
+    assert biped.controllers == ("biped3d", "biped3d_raibert")
+    assert biped.fixed == {"speed": 2.0, "push_duration": 0.1}
+    forces = [p["push_force"] * p["push_duration"] for p in biped.points()]
+    assert min(forces) == pytest.approx(10.0) and max(forces) == pytest.approx(60.0)
+    assert len({p["push_angle"] for p in biped.points()}) == 8
+    assert len({p["push_phase"] for p in biped.points()}) == 3
+    assert biped.reference["push_impulse"] == 40.0
 
 
 def test_report_has_a_row_and_a_panel_per_controller(tmp_path):

@@ -254,8 +254,26 @@ def _label(name: str) -> str:
     return f"{name} [{info.unit}]"
 
 
+def reference_force(spec: dict) -> float | None:
+    """The push force [N] of the sweep file's ``[reference]`` impulse over its fixed push
+    duration, or None."""
+    reference = spec.get("reference") or {}
+    duration = spec["fixed"].get("push_duration", AXES["push_duration"].default)
+    if not reference or "push_duration" in spec["axes"] or not duration:
+        return None
+    return reference["push_impulse"] / duration
+
+
+def _tick_position(value: float, labels: list[str]) -> float:
+    """Where ``value`` falls between the heatmap's ticks (labels are the bins' values)."""
+    centres = np.array([float(label) for label in labels])
+    return float(np.interp(value, centres, np.arange(len(centres)),
+                           left=-0.5, right=len(centres) - 0.5))
+
+
 def plot_map(sweep: dict, x: str, y: str, out: Path) -> Path:
-    """Survival heatmap of ``y`` over ``x``, one panel per controller."""
+    """Survival heatmap of ``y`` over ``x``, one panel per controller (with the sweep file's
+    ``[reference]`` push as a dashed line where ``y`` is the push force)."""
     from ..reproduce.common import save_figure, setup_matplotlib
 
     plt = setup_matplotlib()
@@ -273,6 +291,12 @@ def plot_map(sweep: dict, x: str, y: str, out: Path) -> Path:
         ax.set_ylabel(_label(y))
         ax.grid(False)
         ax.set_title(f"{name}: survived {np.nansum(rate * count) / max(count.sum(), 1):.0%}")
+        force = reference_force(sweep["info"]["spec"]) if y == "push_force" else None
+        if force is not None:
+            ax.axhline(_tick_position(force, yl), color="k", linestyle="--", linewidth=1.2)
+            ax.text(len(xl) - 0.5, _tick_position(force, yl),
+                    sweep["info"]["spec"]["reference"]["label"], ha="right", va="bottom",
+                    fontsize=6)
         if rate.size <= 200:
             for j in range(rate.shape[0]):
                 for i in range(rate.shape[1]):
@@ -349,6 +373,11 @@ def sweep_section(sweep: dict, img_dir: Path, docs_dir: Path) -> list[str]:
               + f". Sweep file `{spec.get('source') or '?'}`; {engine_text(info['engine'])}, "
               f"{timing.get('wall_s', 0):.0f} s wall for the {info.get('ran', 0)} runs of its "
               "last invocation.", ""]
+    force = reference_force(spec)
+    if force is not None:
+        lines += [f"Reference (the dashed line on the maps): {spec['reference']['label']} "
+                  f"({spec['reference']['push_impulse']:g} N s, {force:g} N over the sweep's "
+                  f"{spec['reference']['push_impulse'] / force:g} s pushes).", ""]
     lines += ["| controller | runs | ok | fell | error | survival rate (95 % CI) | "
               "median recovery steps | median worst TD error [m] | speed recovered | "
               "median speed-recovery steps | median peak leg force [N] |",

@@ -33,6 +33,10 @@
     count = 1000           # an axis is then {min, max} (uniform) or a list (choices))
     seed = 0               # seeds the random samples and each run's fault noise
 
+    [reference]            # optional: a published result the report draws on the push maps
+    push_impulse = 40.0    # [N s] a dashed line at push_force = push_impulse / push_duration
+    label = "Wensing and Orin (2013): 40 N s lateral at 3.5 m/s"
+
 Each run gets a run id ``<index>-<controller>`` (``00012-paper``, at least 5 digits): the index
 of its point in the grid (canonical axis order, the last axis fastest) or of its random sample.
 """
@@ -99,6 +103,7 @@ class SweepSpec:
     seed: int = 0
     description: str = ""
     source: str | None = None
+    reference: dict = field(default_factory=dict)
 
     @property
     def axis_names(self) -> list[str]:
@@ -139,12 +144,13 @@ class SweepSpec:
                 "axes": {a.name: ({"values": list(a.values)} if a.values else
                                   {"min": a.low, "max": a.high}) for a in self.axes},
                 "sample": {"mode": self.mode, "count": self.count, "seed": self.seed},
-                "source": self.source}
+                "source": self.source, "reference": dict(self.reference)}
 
     def fingerprint(self) -> str:
-        """Hash of what determines the rows (not the description, source or time budget)."""
+        """Hash of what determines the rows (not the description, source, reference or time
+        budget)."""
         data = self.to_dict()
-        for key in ("description", "source", "controllers"):
+        for key in ("description", "source", "controllers", "reference"):
             data.pop(key)
         data["run"].pop("time_budget")
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
@@ -227,7 +233,7 @@ def sweep_from_dict(data: dict, source: str, base_dir: Path | None = None) -> Sw
     """Validate a parsed sweep file (every error a ConfigError naming the field)."""
     base_dir = base_dir or Path(".")
     check_keys(data, {"description", "controller", "robot", "tracker", "scenario", "run", "fixed",
-                      "axes", "sample"}, "sweep", source)
+                      "axes", "sample", "reference"}, "sweep", source)
     robot = _resolved(_string(data, "robot", "point_mass_biped", source), base_dir)
     multibody = is_multibody(robot)
     tracker = _tracker(data, robot, multibody, source)
@@ -289,13 +295,27 @@ def sweep_from_dict(data: dict, source: str, base_dir: Path | None = None) -> Sw
         if axis.name in fixed:
             raise ConfigError(f"axes.{axis.name}", fixed[axis.name],
                               "is also in [fixed]: vary it or fix it", source)
+    reference = _reference(take_table(data, "reference", source, required=False), source)
     spec = SweepSpec(controllers, robot, tracker, scenario, settings, fixed, axes, mode,
-                     count if mode == "random" else 1, seed, description, source)
+                     count if mode == "random" else 1, seed, description, source, reference)
     points = spec.count if mode == "random" else _grid_size(axes)
     if points * len(controllers) > MAX_RUNS:
         raise ConfigError("axes", f"{points * len(controllers):,} runs",
                           f"at most {MAX_RUNS:,} runs in one sweep", source)
     return spec
+
+
+def _reference(table: dict, source: str) -> dict:
+    """``[reference]``: a published push impulse [N s] and its label, or nothing."""
+    if not table:
+        return {}
+    check_keys(table, {"push_impulse", "label"}, "reference", source)
+    impulse = finite_float(table.get("push_impulse"), "reference.push_impulse", source,
+                           minimum=0.0, strict_min=True)
+    label = table.get("label", "")
+    if not isinstance(label, str) or not label:
+        raise ConfigError("reference.label", label, "a non-empty string", source)
+    return {"push_impulse": impulse, "label": label}
 
 
 def _grid_size(axes) -> int:
