@@ -1,4 +1,5 @@
-"""Locate the shipped data folders (``robots/``, ``controllers/``, ``examples/scenarios/``).
+"""Locate the shipped data folders (``robots/``, ``controllers/``, ``examples/scenarios/``; the
+overrides of the tuned controllers, ``controllers/overrides/``).
 
 They are found from a source checkout (beside the ``bid_wbc`` package) and from an installed
 wheel (installed as data files under ``<prefix>/share/bid-wbc``).  ``BID_WBC_DATA`` overrides both.
@@ -9,7 +10,7 @@ import os
 import sys
 from pathlib import Path
 
-_KINDS = ("robots", "controllers", "scenarios")
+_KINDS = ("robots", "controllers", "scenarios", "overrides")
 
 
 def _candidates() -> list[Path]:
@@ -23,10 +24,12 @@ def _candidates() -> list[Path]:
 
 
 def data_dir(kind: str) -> Path:
-    """Folder holding the shipped data of ``kind`` (one of robots, controllers, scenarios)."""
+    """Folder holding the shipped data of ``kind`` (one of robots, controllers, scenarios,
+    overrides)."""
     if kind not in _KINDS:
         raise ValueError(f"kind = {kind!r}: one of {', '.join(_KINDS)}")
-    sub = Path("examples") / "scenarios" if kind == "scenarios" else Path(kind)
+    sub = {"scenarios": Path("examples") / "scenarios",
+           "overrides": Path("controllers") / "overrides"}.get(kind, Path(kind))
     for root in _candidates():
         path = root / sub
         if path.is_dir():

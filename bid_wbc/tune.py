@@ -19,11 +19,14 @@ not at all (Froude scaling: a / g is scale-free), rates and gains with sqrt(g / 
   [1/s^2] scaled by g / leg and [1/s] by sqrt(g / leg); the posture is robot.toml's.
 
 :func:`tune` returns a :class:`Tuned` (the TOML text with one comment per value, the lines the
-CLI prints, the warnings); :func:`tuned_controller` the loaded :class:`ControllerConfig`.
+CLI prints, the warnings); :func:`tuned_controller` the loaded :class:`ControllerConfig`.  A
+shipped controller is tune's output plus hand overrides, each with its reason
+(``--overrides FILE.toml``, :mod:`bid_wbc.tune_overrides`; controllers/overrides/).
 """
 from __future__ import annotations
 
 import math
+import textwrap
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,6 +37,7 @@ import pinocchio as pin
 from .config import GAITS, ControllerConfig, template_from_table
 from .errors import ConfigError, NoPlanError
 from .template.vertical import free_parameter
+from .tune_overrides import Overrides, Table, apply_overrides, check_controller_text
 
 GRAVITY = 9.81
 REF_LEG = 1.14          # biped3d's leg as measured here: first leg joint to sole, straight [m]
@@ -184,30 +188,7 @@ def _round(value: float, digits: int = 3) -> float:
     return float(f"{value:.{digits}g}")
 
 
-@dataclass
-class _Table:
-    """Lines of one TOML table: ``key = value  # comment``."""
-
-    name: str
-    lines: list[str] = field(default_factory=list)
-
-    def add(self, key: str, value, comment: str = "") -> None:
-        if isinstance(value, bool):
-            text = "true" if value else "false"
-        elif isinstance(value, str):
-            text = f'"{value}"'
-        elif isinstance(value, float):
-            text = repr(value)
-        else:
-            text = str(value)
-        line = f"{key} = {text}"
-        self.lines.append(f"{line:<32} # {comment}" if comment else line)
-
-    def text(self) -> str:
-        return "\n".join([f"[{self.name}]", *self.lines]) + "\n"
-
-
-def _template_table(robot, geo: LegGeometry, gait: str, tuned: Tuned) -> _Table:
+def _template_table(robot, geo: LegGeometry, gait: str, tuned: Tuned) -> Table:
     """The ``[template]`` table and the notes / warnings of its choices."""
     g, leg, mass = GRAVITY, geo.leg_length, robot.mass
     legs = 2 if gait == "two_feet" else 1
@@ -224,7 +205,7 @@ def _template_table(robot, geo: LegGeometry, gait: str, tuned: Tuned) -> _Table:
     peak = peak_hop_force(mass, touchdown, apex, stance) / legs
     sway = 0.0 if gait == "two_feet" else _round(min(SWAY_RATIO * geo.hip_width / 2,
                                                      touchdown / 4))
-    t = _Table("template")
+    t = Table("template")
     t.add("mass", float(mass), "m [kg]: the robot's mass, exactly")
     t.add("gravity", g, "g [m/s^2]")
     t.add("z_floor", 0.0, "the foot frames lie on the floor in stance [m]")
@@ -286,11 +267,11 @@ _PHASES = {"alternating": ({"w_torso": 0.01},
                         {"w_angular_momentum": 1e-2, "w_torso": 0.01, "w_posture": 1e-3})}
 
 
-def _wbc_tables(robot, geo: LegGeometry, gait: str) -> list[_Table]:
+def _wbc_tables(robot, geo: LegGeometry, gait: str) -> list[Table]:
     """``[wbc]``, ``[wbc.stance]``, ``[wbc.flight]``: biped3d's weights, gains scaled."""
     rate = math.sqrt(REF_LEG / geo.leg_length)  # sqrt(g / leg) over biped3d's
     source = "biped3d.toml" if gait == "alternating" else "biped3d_hop.toml"
-    w = _Table("wbc")
+    w = Table("wbc")
     for key, value in _WEIGHTS.items():
         w.add(key, value, f"dimensionless, as {source}")
     for key, value in _STIFFNESS.items():
@@ -315,7 +296,7 @@ def _wbc_tables(robot, geo: LegGeometry, gait: str) -> list[_Table]:
     w.add("eps_abs", 1e-7)
     w.add("max_iter", 1000)
     w.add("strict", False)
-    stance, flight = (_Table("wbc.stance"), _Table("wbc.flight"))
+    stance, flight = (Table("wbc.stance"), Table("wbc.flight"))
     for table, values in zip((stance, flight), _PHASES[gait]):
         for key, value in values.items():
             table.add(key, value, f"as {source}")
@@ -323,8 +304,10 @@ def _wbc_tables(robot, geo: LegGeometry, gait: str) -> list[_Table]:
 
 
 # ----------------------------------------------------------------- the whole file
-def tune(robot, gait: str = "alternating") -> Tuned:
-    """Tune a controller for ``robot`` (a :class:`~bid_wbc.robot.RobotModel`) and ``gait``."""
+def tune(robot, gait: str = "alternating", overrides: Overrides | None = None) -> Tuned:
+    """Tune a controller for ``robot`` (a :class:`~bid_wbc.robot.RobotModel`) and ``gait``;
+    with ``overrides`` (:func:`bid_wbc.tune_overrides.load_overrides`) each of them replaces
+    tune's value, its reason and tune's value in the comment, and the text is checked."""
     if gait not in GAITS:
         raise ConfigError("gait", gait, f"one of {', '.join(GAITS)}")
     geo = leg_geometry(robot)
@@ -336,18 +319,35 @@ def tune(robot, gait: str = "alternating") -> Tuned:
             f"the ankles hold {geo.ankle_limit:.0f} N m, less than body weight x half the foot "
             f"length ({half_foot_moment:.0f} N m): the feet cannot balance the torso in stance")
     tables = [template, *_wbc_tables(robot, geo, gait)]
-    header = (f'description = "Tuned by bid-wbc tune {robot.name} --gait {gait}: BID template + '
+    command = f"bid-wbc tune {robot.name} --gait {gait}"
+    if overrides is None:
+        edit = "  Edit freely.\n"
+    else:
+        apply_overrides(tables, overrides, robot)
+        command += f" --overrides {overrides.argument}"
+        count = len(overrides.items)
+        edit = "".join(f"\n# {line}" for line in textwrap.wrap(
+            f"Except {count} hand override{'s' * (count != 1)} from {overrides.source}, each "
+            "marked \"override:\" with its reason and tune's value.  Do not edit this file: "
+            f"change {overrides.source} and regenerate it with `{command} --out FILE.toml`.",
+            width=94, break_long_words=False, break_on_hyphens=False)) + "\n"
+        tuned.notes.append(f"{count} override{'s' * (count != 1)} from {overrides.source} (each "
+                           "with its reason in the file)")
+    header = (f'description = "Tuned by {command}: BID template + '
               f'whole-body QP for {robot.name} ({robot.mass:.3f} kg)."\n\n'
               "# Every value follows from the robot's model (bid_wbc/tune.py): biped3d's hand-made\n"
               "# values (controllers/biped3d.toml) scaled by the leg length; the posture task's\n"
-              "# reference is robot.toml's [posture].  Edit freely.\n")
+              "# reference is robot.toml's [posture]." + edit)
     tuned.text = header + "\n" + "\n".join(t.text() for t in tables)
+    if overrides is not None:
+        check_controller_text(tuned.text, robot, overrides.source)
     return tuned
 
 
-def tuned_controller(robot, gait: str = "alternating") -> tuple[ControllerConfig, Tuned]:
+def tuned_controller(robot, gait: str = "alternating",
+                     overrides: Overrides | None = None) -> tuple[ControllerConfig, Tuned]:
     """The tuned controller, loaded in memory (no file), and its :class:`Tuned`."""
-    tuned = tune(robot, gait)
+    tuned = tune(robot, gait, overrides)
     data = tomllib.loads(tuned.text)
     source = f"tuned for {robot.name}"
     config = ControllerConfig(name=f"{robot.name}_tuned",

@@ -103,3 +103,100 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, field):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("bid-wbc: error:") and field in err, err
     assert not (tmp_path / "x.toml").exists()
+
+
+# ----------------------------------------------------------------- shipped = tune + overrides
+@pytest.mark.parametrize("robot", ["g1", "bolt", "biped3d_point"])
+def test_shipped_controller_is_tune_plus_its_overrides(tmp_path, monkeypatch, capsys, robot):
+    """controllers/<robot>.toml is exactly what tune writes with the shipped overrides
+    controllers/overrides/<robot>.toml (the command of its header, from any folder)."""
+    shipped = data_dir("controllers") / f"{robot}.toml"
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / f"{robot}.toml"
+    assert main(["tune", robot, "--gait", "two_feet", "--overrides", robot,
+                 "--out", str(out)]) == 0
+    assert out.read_text() == shipped.read_text(), \
+        f"regenerate: bid-wbc tune {robot} --gait two_feet --overrides {robot} --out {shipped}"
+    items = tomllib.loads((data_dir("overrides") / f"{robot}.toml").read_text())
+    controller = load_controller(out)
+    for item in items["override"]:
+        table, key = item["key"].rsplit(".", 1)
+        head = f"# {key}: not set" if item.get("unset") else f"{key} = "
+        assert any(line.startswith(head) and "# override: " in line
+                   for line in out.read_text().splitlines()), item["key"]
+        if table == "template":
+            assert getattr(controller.template, key) == item.get("value"), item["key"]
+    assert controller.template.command_accel is None  # unset: no command shaping
+
+
+GOOD = '[[override]]\nkey = "template.stance_time"\nvalue = 0.16\nreason = "longer"\n'
+
+
+@pytest.mark.parametrize("text, words", [
+    ('[[override]]\nkey = "template.stance_tme"\nvalue = 0.16\nreason = "x"\n',
+     ("template.stance_tme", "unknown key of [template]", "stance_time")),
+    ('[[override]]\nkey = "stance_time"\nvalue = 0.16\nreason = "x"\n',
+     ("stance_time", "the table one of template, wbc")),
+    ('[[override]]\nkey = "wbc.posture.left_kne"\nvalue = 0.3\nreason = "x"\n',
+     ("wbc.posture.left_kne", "unknown actuated joint", "L_KFE")),
+    ('[[override]]\nkey = "template.stance_time"\nvalue = "0.16"\nreason = "x"\n',
+     ("template.stance_time", "'0.16'", "must be a number (tune's: 0.15)")),
+    ('[[override]]\nkey = "wbc.strict"\nvalue = 1\nreason = "x"\n',
+     ("wbc.strict", "must be true or false")),
+    ('[[override]]\nkey = "wbc.max_iter"\nvalue = 1.5\nreason = "x"\n',
+     ("wbc.max_iter", "must be an integer")),
+    ('[[override]]\nkey = "template.gait"\nvalue = 2\nreason = "x"\n',
+     ("template.gait", "must be a string")),
+    ('[[override]]\nkey = "wbc.w_posture"\nvalue = [1, 2]\nreason = "x"\n',
+     ("wbc.w_posture", "a number, true / false or a string")),
+    ('[[override]]\nkey = "template.stance_time"\nvalue = -0.1\nreason = "x"\n',
+     ("template.stance_time", "must be > 0")),
+    ('[[override]]\nkey = "template.gravity"\nvalue = 9.81\nreason = "x"\n',
+     ("template.gravity", "equals tune's value")),
+    ('[[override]]\nkey = "template.reach_forward"\nunset = true\nreason = "x"\n',
+     ("template.reach_forward", "nothing to unset")),
+    ('[[override]]\nkey = "template.mass"\nunset = true\nreason = "x"\n',
+     ("template.mass", "required")),
+    ('[[override]]\nkey = "template.stance_time"\nvalue = 0.16\n', ("template.stance_time.reason",)),
+    ('[[override]]\nkey = "template.stance_time"\nvalue = 0.16\nunset = true\nreason = "x"\n',
+     ("template.stance_time", "exactly one")),
+    ('[[override]]\nkey = "template.stance_time"\nvalue = 0.16\nreasons = "x"\n',
+     ("override[1].reasons", "unknown key")),
+    (GOOD + GOOD, ("override[2].key", "given twice")),
+    ('[override]\nkey = "template.stance_time"\n', ("override", "[[override]] tables")),
+    ('[[override]\n', ("malformed TOML",)),
+    (None, ("overrides.toml", "no such file")),
+    ("nosuch", ("override = 'nosuch'", "unknown name; known: biped3d_point, bolt, g1")),
+])
+def test_a_bad_override_is_one_line_and_exit_2(tmp_path, capsys, text, words):
+    overrides = tmp_path / "overrides.toml"
+    if text not in (None, "nosuch"):
+        overrides.write_text(text)
+    out = tmp_path / "x.toml"
+    status = main(["tune", "biped3d_point", "--gait", "two_feet", "--out", str(out),
+                   "--overrides", "nosuch" if text == "nosuch" else str(overrides)])
+    err = capsys.readouterr().err
+    assert status == 2 and err.count("\n") == 1 and err.startswith("bid-wbc: error:"), err
+    assert "Traceback" not in err
+    for word in words:
+        assert word in err, (word, err)
+    assert sorted(p.name for p in tmp_path.iterdir()) == (["overrides.toml"] if
+                                                           overrides.exists() else [])
+
+
+def test_a_good_override_replaces_tunes_value_with_its_reason(tmp_path, capsys):
+    overrides = tmp_path / "overrides.toml"
+    overrides.write_text(GOOD + '[[override]]\nkey = "wbc.flight.posture_leg_weight"\nvalue = 0.5\n'
+                         'reason = "lighter legs in flight"\n')
+    out = tmp_path / "x.toml"
+    assert main(["tune", "biped3d_point", "--gait", "two_feet", "--out", str(out),
+                 "--overrides", str(overrides)]) == 0
+    assert "2 overrides from" in capsys.readouterr().out
+    text = out.read_text()
+    assert "stance_time = 0.16               # override: longer\n" in text
+    assert "# tuned: 0.15 (T_s [s]:" in text
+    assert "posture_leg_weight = 0.5         # override: lighter legs in flight\n" \
+           "                                 # tuned: not set ([wbc]'s, the default 1.0)" in text
+    controller = load_controller(out)
+    assert controller.template.stance_time == 0.16
+    assert controller.wbc["flight"]["posture_leg_weight"] == 0.5

@@ -268,6 +268,10 @@ def build_parser() -> argparse.ArgumentParser:
                       help="the controller file written (in an existing folder)")
     tune.add_argument("--gait", choices=GAITS, default="alternating",
                       help="template.gait of the controller [alternating]")
+    tune.add_argument("--overrides", metavar="NAME|FILE.toml",
+                      help="hand changes to tune's values, each with its reason ([[override]] "
+                           "key, value or unset = true, reason; docs/robots.md); a name is the "
+                           "shipped controllers/overrides/NAME.toml")
 
     srep = sub.add_parser("sweep-report", help="survival maps, curves and DOCS/robustness.md "
                           "from sweep folders", epilog=EXIT_CODES)

@@ -1,5 +1,6 @@
-"""``bid-wbc tune ROBOT --out FILE.toml``: a controller computed from the robot's model
-(:mod:`bid_wbc.tune`), written whole with a comment on every value."""
+"""``bid-wbc tune ROBOT --out FILE.toml [--overrides OVERRIDES.toml]``: a controller computed
+from the robot's model (:mod:`bid_wbc.tune`), written whole with a comment on every value; each
+hand override (:mod:`bid_wbc.tune_overrides`) replaces tune's value, with its reason."""
 from __future__ import annotations
 
 import sys
@@ -14,13 +15,15 @@ def print_warnings(tuned) -> None:
 
 
 def cmd_tune(args) -> int:
-    """``bid-wbc tune``: load the robot, tune, check the file loads, write it, say why."""
+    """``bid-wbc tune``: load the robot (and the overrides), tune, check, write it, say why."""
     from ..config import load_controller
     from ..robot import load_robot
     from ..tune import tuned_controller, write_controller
+    from ..tune_overrides import load_overrides
 
     robot = load_robot(args.robot)
-    _, tuned = tuned_controller(robot, args.gait)
+    overrides = load_overrides(args.overrides) if args.overrides is not None else None
+    _, tuned = tuned_controller(robot, args.gait, overrides)
     path = write_controller(tuned, args.out)
     load_controller(path)  # the written file is a valid controller
     for line in tuned.notes:
