@@ -194,6 +194,7 @@ def build_run(controller: ControllerConfig, scenario, options, joystick, com_pos
 def _multibody(controller, scenario, options, joystick, com_pos, robot, mass_scale,
                with_plant=True, faults: Faults | None = None):
     from .template import BidPlanner
+    from .template.sole import Sole
     from .wbc.multibody import MultibodyController
 
     params = controller.template
@@ -225,7 +226,8 @@ def _multibody(controller, scenario, options, joystick, com_pos, robot, mass_sca
             params, controller.raibert, scenario.dt, joystick, foot_start=wbc.foot_positions()))
     else:
         template = BidTemplate(BidPlanner(params, scenario.dt, joystick,
-                                          foot_start=wbc.foot_positions(), terrain=terrain))
+                                          foot_start=wbc.foot_positions(), terrain=terrain,
+                                          sole=Sole.of_points(robot.contact_points)))
         if terrain is None and faults is not None and faults.floor_step >= 1 \
                 and faults.floor_height != 0.0:
             from .sensed_ground import SensedGroundTemplate

@@ -121,6 +121,29 @@ class Terrain:
                 return patch.height
         return self.floor
 
+    def heights(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Ground heights z [m] under the points (``x``, ``y``) [m] (arrays of one shape):
+        :meth:`height` of each point, vectorised."""
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        z = np.full(np.broadcast(x, y).shape, self.floor)
+        done = np.zeros(z.shape, dtype=bool)
+        for x0, x1, h in self.steps:
+            here = ~done & (x >= x0) & (x < x1)
+            z[here], done = h, done | here
+        for patch in self.patches:
+            dx, dy = x - patch.centre[0], y - patch.centre[1]
+            if patch.radius is not None:
+                inside = dx * dx + dy * dy <= patch.radius * patch.radius
+            else:
+                inside = (np.abs(dx) <= patch.half[0]) & (np.abs(dy) <= patch.half[1])
+            here = ~done & inside
+            z[here], done = patch.height, done | here
+        return z
+
+    def with_margin(self, margin: float) -> "Terrain":
+        """This terrain with footholds ``margin`` [m] from its edges (the ground is the same)."""
+        return Terrain(self.kind, self.floor, self.steps, self.patches, float(margin))
+
     def edge_distance(self, x: float, y: float) -> float:
         """Distance [m] from (x, y) to the nearest edge where the ground height changes
         (inf on flat ground); for stones the distance to the edge of the nearest stone."""
@@ -131,14 +154,16 @@ class Terrain:
             best = min(best, abs(patch.signed_distance(x, y)))
         return best
 
-    def foothold(self, x: float, y: float,
-                 prefer: float | None = None) -> tuple[float, float, float]:
+    def foothold(self, x: float, y: float, prefer: float | None = None,
+                 ahead: tuple[float, float] | None = None) -> tuple[float, float, float]:
         """The foothold (x, y, z) nearest to (x, y) that keeps ``margin`` from every edge.
 
         Steps: x is moved out of the band |x - edge| < margin to its nearer side.  Stones: the
         nearest point at least ``margin`` inside the nearest stone.  Boxes: a point within
         ``margin`` of a box's rim moves onto the box or off it, whichever is nearer.  In such a
-        band ``prefer`` [m] picks the side of that ground height instead of the nearer one.
+        band ``ahead`` (a direction (dx, dy), the travel's) picks the side that lies ahead
+        instead of the nearer one, and ``prefer`` [m] the side of that ground height (before
+        either).
         """
         m = self.margin
         if self.kind == "steps":
@@ -146,6 +171,8 @@ class Terrain:
                 if abs(x - edge) < m:
                     below, above = float(edge - m), float(edge + m)
                     x = below if x < edge else above
+                    if ahead is not None and ahead[0] != 0.0:
+                        x = above if ahead[0] > 0.0 else below
                     if prefer is not None and self.height(x, y) != prefer:
                         other = above if x == below else below
                         if self.height(other, y) == prefer:
@@ -159,7 +186,12 @@ class Terrain:
             for box in self.patches:
                 d = box.signed_distance(x, y)
                 if abs(d) < m:
-                    inside = d < 0 if prefer is None else prefer == box.height
+                    inside = d < 0
+                    if ahead is not None:  # the side ahead: into the box if the travel is
+                        cx, cy = box.centre
+                        inside = (cx - x) * ahead[0] + (cy - y) * ahead[1] > 0.0
+                    if prefer is not None:
+                        inside = prefer == box.height
                     x, y = box.nearest_inside(x, y, m) if inside else box.nearest_outside(x, y, m)
                     break
         return x, y, self.height(x, y)

@@ -45,7 +45,7 @@ def plan_on_terrain(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, 
                     pos_td: np.ndarray, vel_td: np.ndarray, target_fn: TargetFn,
                     z_stance: float, z_next: float | None = None,
                     foot: np.ndarray | None = None, speed: float = 0.0,
-                    prefer: bool = False) -> StancePlan:
+                    prefer: bool = False, ahead: bool = False) -> StancePlan:
     """Plan a stance on ``terrain`` (module docstring).
 
     ``z_stance`` [m]: the ground under the foot (a guess for a previewed stance, refined from its
@@ -53,10 +53,14 @@ def plan_on_terrain(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, 
     ``foot`` (3,): the measured foot of a stance that has touched down (its mean CMP is put
     there and its ground is the foot's z); ``speed`` [m/s]: on stepping stones, the running
     speed u (0: keep the design apex height); ``prefer``: a foot target at an edge takes the side
-    of height ``z_stance`` (makes a prediction that flips between two sides consistent).
+    of height ``z_stance`` (makes a prediction that flips between two sides consistent);
+    ``ahead``: a foot target at an edge takes the side ahead along the touch-down velocity
+    (a robot's sole, whose wide edge band would otherwise send every other foot back onto the
+    tread it left, :meth:`Terrain.foothold`).
     """
     if terrain.kind == "stones":
         return plan_on_stones(params, nodes, terrain, leg, t_start, pos_td, vel_td, speed, foot)
+    forward = (float(vel_td[0]), float(vel_td[1])) if ahead else None
     if foot is not None:
         fixed = (float(foot[0]), float(foot[1]))
         z_stance = float(foot[2])
@@ -67,7 +71,7 @@ def plan_on_terrain(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, 
         side = z_stance if prefer else None
 
         def foothold(cmp):
-            return terrain.foothold(float(cmp[0]), float(cmp[1]), side)[:2]
+            return terrain.foothold(float(cmp[0]), float(cmp[1]), side, forward)[:2]
     z_next = z_stance if z_next is None else z_next
     plan = None
     for _ in range(MAX_ITERATIONS):
@@ -83,7 +87,7 @@ def plan_on_terrain(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, 
             break
         new_stance = z_stance if foot is not None else \
             terrain.height(float(plan.foot[0]), float(plan.foot[1]))
-        new_next = terrain.foothold(*next_foot_estimate(plan))[2]
+        new_next = terrain.foothold(*next_foot_estimate(plan), ahead=forward)[2]
         if new_stance == z_stance and new_next == z_next:
             break
         z_stance, z_next = new_stance, new_next

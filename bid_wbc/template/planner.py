@@ -29,6 +29,7 @@ import numpy as np
 
 from ..config import TemplateParams
 from ..errors import ConfigError, NoPlanError
+from .clearance import swing_lift
 from .flight import predict_touchdown, touchdown_height
 from .ground import plan_on_terrain
 from .horizontal import CmpNodes
@@ -37,6 +38,7 @@ from .polynomials import position_rows
 from .reach import FootReach
 from .replan import expected_state, push_only, replan_stance, replanning
 from .stance import StancePlan, plan_stance
+from .sole import Sole
 from .steering import LEFT, RIGHT, Joystick
 from .swing import swing_state
 
@@ -97,11 +99,15 @@ class BidPlanner:
 
     ``params``: design parameters; ``dt``: control period [s]; ``joystick``: the steering state
     the caller integrates each tick; ``terrain``: a :class:`bid_wbc.terrain.Terrain` to run on
-    (None: the flat floor ``template.z_floor``, the paper's template unchanged).
+    (None: the flat floor ``template.z_floor``, the paper's template unchanged); ``sole``: the
+    robot's :class:`~bid_wbc.template.sole.Sole` (None: a point foot).  On terrain a sole keeps
+    its whole footprint on the foothold's support (:meth:`Sole.footholds`) and its swing lifts
+    it over the ground along the path (:func:`~bid_wbc.template.clearance.swing_lift`).
     """
 
     def __init__(self, params: TemplateParams, dt: float, joystick: Joystick,
-                 foot_start: np.ndarray | None = None, t0: float = 0.0, terrain=None):
+                 foot_start: np.ndarray | None = None, t0: float = 0.0, terrain=None,
+                 sole: Sole | None = None):
         if not dt > 0:
             raise ConfigError("dt", dt, "must be > 0 [s]")
         self.params = params
@@ -127,7 +133,8 @@ class BidPlanner:
         self._td_target: np.ndarray | None = None
         self._td_velocity: np.ndarray | None = None  # planned CoM velocity (2,) at touch-down
         self._expected: tuple[np.ndarray, np.ndarray] | None = None  # replan_stance: see replan
-        self.terrain = terrain
+        self.sole = sole if terrain is not None else None
+        self.terrain = terrain if self.sole is None else self.sole.footholds(terrain)
         self._first_ground: float | None = None  # terrain: ground under the next foot [m]
         self._td_height = -np.inf  # terrain: CoM height of the predicted touch-down [m]
         self._plans: dict[tuple, tuple[StancePlan, bytes]] = {}  # kept plans, see _plan_flat
@@ -144,7 +151,11 @@ class BidPlanner:
         """Lift of the swing spline [m]: ``swing_height`` for a foot that lifted off the floor
         (within 1 cm of it), none for a foot that starts in the air (a multibody robot dropped
         from its apex).  On terrain the foot lifted off the ground and clears the height
-        difference to its target as well: ``swing_height + |z_target - z_lift|``."""
+        difference to its target as well: ``swing_height + |z_target - z_lift|``; a sole clears
+        the ground under its path (:func:`swing_lift`)."""
+        if self.sole is not None:
+            return swing_lift(self.terrain, self.lift_pos[leg], target, self.params.swing_height,
+                              self.sole.radius)
         if self.terrain is not None:
             return self.params.swing_height + abs(float(target[2]) - self.lift_pos[leg, 2])
         on_floor = self.lift_pos[leg, 2] <= self.params.z_floor + 0.01
@@ -164,7 +175,8 @@ class BidPlanner:
             return self._plan_flat(leg, t_start, pos, vel, t_now, foot)
         return plan_on_terrain(self.params, self.nodes, self.terrain, leg, t_start, pos, vel,
                                self._target(t_now), z_ground, z_next, foot,
-                               float(np.hypot(*self.joystick.vel)), prefer)
+                               float(np.hypot(*self.joystick.vel)), prefer,
+                               ahead=self.sole is not None)
 
     def _plan_flat(self, leg: int, t_start: float, pos: np.ndarray, vel: np.ndarray,
                    t_now: float, foot: np.ndarray | None = None) -> StancePlan:

@@ -1,0 +1,57 @@
+"""Swing-foot lift over terrain: from the ground along the swing path, not a fixed height.
+
+The swing spline (:mod:`bid_wbc.template.swing`) puts the foot at
+
+    z(s) = z_0 + (z_1 - z_0) b(s) + h l(s),   b = s^3 (10 - 15 s + 6 s^2),  l = 16 s^2 (1 - s)^2
+
+at the normalised swing time s, over the straight line from the lift-off (x_0, y_0) to the
+target (x_1, y_1) (the same blend b).  On the flat floor the lift h is ``swing_height``.  On
+terrain the sole (a disc of the sole's radius around the foot frame, :mod:`.sole`) must clear
+the ground G(s) under it by ``swing_height`` l(s) (the flat floor's clearance, vanishing at
+lift-off and touch-down, where the foot stands on its ground):
+
+    z(s) >= G(s) + swing_height l(s)   <=>   h >= swing_height + (G(s) - z_0 - (z_1 - z_0) b(s)) / l(s)
+
+:func:`swing_lift` takes the least such h over interior samples of s (ground up to
+:data:`TOLERANCE` above the blend allowed), and never less than ``swing_height``.  A step up between the two footholds raises h only by what the straight
+blend does not already climb; on flat ground h is ``swing_height``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+SAMPLES = 24
+"""Interior samples of the normalised swing time s."""
+TOLERANCE = 0.01
+"""Ground up to this above the blend is no obstacle [m]: a lift-off measured a few millimetres
+under its ground (a MuJoCo foot sinks in) would otherwise ask for a lift of metres at the
+samples near s = 0, where l(s) is small."""
+_RING = 8
+"""Points on the sole's rim at each sample (besides its centre)."""
+
+_S = (np.arange(SAMPLES) + 0.5) / SAMPLES
+_BLEND = _S ** 3 * (10.0 + _S * (-15.0 + 6.0 * _S))
+_LIFT = 16.0 * _S ** 2 * (1.0 - _S) ** 2
+_ANGLES = np.linspace(0.0, 2.0 * np.pi, _RING, endpoint=False)
+_DISC = np.vstack((np.zeros((1, 2)), np.column_stack((np.cos(_ANGLES), np.sin(_ANGLES)))))
+
+
+def ground_under_path(terrain, lift_pos: np.ndarray, target: np.ndarray,
+                      radius: float) -> np.ndarray:
+    """G(s) [m]: the highest ground under the sole (centre and ``radius`` [m] rim) at each
+    sample of s, the foot frame on the blend from ``lift_pos`` to ``target`` (x, y) [m]."""
+    x = lift_pos[0] + (target[0] - lift_pos[0]) * _BLEND
+    y = lift_pos[1] + (target[1] - lift_pos[1]) * _BLEND
+    px = x[:, None] + radius * _DISC[None, :, 0]
+    py = y[:, None] + radius * _DISC[None, :, 1]
+    return terrain.heights(px, py).max(axis=1)
+
+
+def swing_lift(terrain, lift_pos: np.ndarray, target: np.ndarray, swing_height: float,
+               radius: float) -> float:
+    """The lift h [m] of the swing spline from ``lift_pos`` to ``target`` (3,) [m] that keeps
+    the sole (``radius`` [m]) ``swing_height`` l(s) above the ground (module docstring)."""
+    ground = ground_under_path(terrain, lift_pos, target, radius)
+    base = lift_pos[2] + (target[2] - lift_pos[2]) * _BLEND
+    need = float(np.max((ground - base - TOLERANCE) / _LIFT))
+    return swing_height + max(need, 0.0)

@@ -1,0 +1,38 @@
+"""The sole of a robot's foot, as the template on terrain needs it.
+
+The paper's foot is a point: a foothold ``margin`` from an edge keeps the foot on its support.
+A multibody robot's foot stands on its contact points (biped3d: the four sole corners,
++-0.10 m along and +-0.04 m across the foot), and all of them must be on the support.  The
+template places the foot frame (the sole centre, where the mean CMP goes); a contact point
+lies at most :attr:`Sole.radius` from it horizontally, whatever the foot's yaw.  So a foothold
+``margin + radius`` from every edge keeps each contact point at least ``margin`` inside its
+support (:meth:`Sole.footholds`), and the swing foot clears an edge when the disc of that
+radius around its path does (:mod:`bid_wbc.template.clearance`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Sole:
+    """The footprint of a foot: ``radius`` [m], the largest horizontal distance of a contact
+    point from the foot frame."""
+
+    radius: float
+
+    @classmethod
+    def of_points(cls, points) -> "Sole | None":
+        """The sole of the feet whose contact points (one (k, 3) array [m] per foot, in the foot
+        frame) are ``points``; None when no foot has a point off its frame (a point foot: the
+        paper's template)."""
+        radius = max((float(np.max(np.hypot(p[:, 0], p[:, 1]))) for p in points if len(p)),
+                     default=0.0)
+        return cls(radius) if radius > 0.0 else None
+
+    def footholds(self, terrain):
+        """``terrain`` whose footholds keep the whole sole ``terrain.margin`` [m] from every
+        edge: the foot frame ``margin + radius`` from it."""
+        return terrain.with_margin(terrain.margin + self.radius)

@@ -1,0 +1,116 @@
+"""biped3d on the shipped terrain scenarios in MuJoCo (issue 21), run as a user types them:
+``simulate("biped3d", load_scenario(name), RunOptions(robot="biped3d"))``.
+
+The footholds are checked independently of the planner: at every touch-down the world positions
+of the stance foot's contact points come from Pinocchio's forward kinematics of the log's ``q``
+(the robot's ``<foot>_c<i>`` frames), and their distance inside the edges of the support comes
+from the scenario's terrain table (the steps' x ranges, the boxes' rectangles), not from
+:class:`bid_wbc.terrain.Terrain`'s foothold code.  The support planned for a touch-down is the
+region at the height of the foot target logged on the tick before it.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from bid_wbc.robot import load_robot
+from bid_wbc.run import RunOptions, simulate
+from bid_wbc.scenario import load_scenario
+
+import mb_measure as mb
+
+INSIDE = 0.02
+"""Every contact point at least this far inside its support's edges [m]."""
+ON_SUPPORT = 0.01
+"""A contact point at touch-down within this of its support's height [m]."""
+_RUNS: dict = {}
+
+
+def run(name: str):
+    if name not in _RUNS:
+        _RUNS[name] = simulate("biped3d", load_scenario(name), RunOptions(robot="biped3d"))
+    return _RUNS[name]
+
+
+def contact_points_at(q: np.ndarray, leg: int, robot) -> np.ndarray:
+    """World positions (k, 3) [m] of the contact points of foot ``leg`` at ``q``."""
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    return np.array([data.oMf[robot.model.getFrameId(name)].translation
+                     for name in robot.contact_frames[leg]])
+
+
+def margin_inside(point: np.ndarray, height: float, table: dict) -> float:
+    """Distance [m] of ``point`` (x, y) inside the edges of the region of the terrain ``table``
+    (the scenario's ``[terrain]`` table) whose ground is at ``height``; negative outside it."""
+    x, y = float(point[0]), float(point[1])
+    floor = table.get("floor", 0.0)
+    best = -np.inf
+    if table["kind"] == "steps":
+        rows = sorted(table["steps"])
+        for x0, x1, h in rows:
+            if abs(h - height) < 1e-9:
+                best = max(best, min(x - x0, x1 - x))
+        if abs(floor - height) < 1e-9:  # the floor before the first step and after the last
+            gaps = [(-np.inf, rows[0][0]), (rows[-1][1], np.inf)]
+            gaps += [(a[1], b[0]) for a, b in zip(rows, rows[1:]) if b[0] > a[1]]
+            for x0, x1 in gaps:
+                best = max(best, min(x - x0, x1 - x))
+        return best
+    assert table["kind"] == "boxes"
+    outside = np.inf
+    for box in table["box"]:
+        (cx, cy), (lx, ly) = box["centre"], box["size"]
+        inside = min(0.5 * lx - abs(x - cx), 0.5 * ly - abs(y - cy))
+        if abs(box["height"] - height) < 1e-9:
+            best = max(best, inside)
+        outside = min(outside, -inside)
+    if abs(floor - height) < 1e-9:
+        best = max(best, outside)
+    return best
+
+
+def touchdown_margins(log, table: dict, robot) -> list[tuple[float, float, float]]:
+    """Per touch-down: (time [s], worst margin [m] of a stance contact point inside its planned
+    support, worst |z - support height| [m])."""
+    out = []
+    for a, _ in mb.stances(log):
+        leg = int(log["stance_leg"][a])
+        height = float(log["foot_targets"][a - 1, 0, 2])
+        points = contact_points_at(log["q"][a], leg, robot)
+        margins = [margin_inside(p, height, table) for p in points]
+        out.append((float(log["t"][a]), min(margins), float(np.abs(points[:, 2] - height).max())))
+    return out
+
+
+def test_the_margin_measure_on_a_hand_made_case():
+    steps = {"kind": "steps", "floor": 0.0, "steps": [[1.0, 2.0, 0.1], [2.0, 3.0, 0.2]]}
+    assert margin_inside((1.3, 0.0), 0.1, steps) == pytest.approx(0.3)
+    assert margin_inside((2.05, 0.0), 0.1, steps) == pytest.approx(-0.05)
+    assert margin_inside((0.9, 0.0), 0.0, steps) == pytest.approx(0.1)
+    assert margin_inside((3.4, 0.0), 0.0, steps) == pytest.approx(0.4)
+    boxes = {"kind": "boxes", "floor": 0.0,
+             "box": [{"centre": [4.0, 0.0], "size": [2.0, 1.0], "height": 0.3}]}
+    assert margin_inside((3.1, 0.2), 0.3, boxes) == pytest.approx(0.1)
+    assert margin_inside((2.9, 0.0), 0.3, boxes) == pytest.approx(-0.1)
+    assert margin_inside((2.9, 0.0), 0.0, boxes) == pytest.approx(0.1)
+
+
+@pytest.mark.parametrize("name", ["stairs_up_down", "box_jump"])
+def test_every_touch_down_holds_the_whole_sole_on_its_support(name):
+    """Until the run ends (both scenarios still fall on biped3d, docs/terrain.md), every contact
+    point of each stance foot lies on the support planned for it, at least 2 cm inside its
+    edges.  (Before the sole's footholds, box_jump landed on the box with two corners 3 cm off
+    its rim.)"""
+    result = run(name)
+    robot = load_robot("biped3d")
+    table = load_scenario(name).terrain.to_table()
+    rows = touchdown_margins(result.log, table, robot)
+    assert len(rows) >= 8
+    worst = min(margin for _, margin, _ in rows)
+    assert worst >= INSIDE, rows
+    assert max(dz for _, _, dz in rows) < ON_SUPPORT, rows
+    heights = {round(float(result.log["foot_targets"][a - 1, 0, 2]), 6)
+               for a, _ in mb.stances(result.log)}
+    assert len(heights) >= 2  # it did step onto the terrain
