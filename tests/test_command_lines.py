@@ -223,11 +223,13 @@ SWEEP_SYNOPSIS = ("sweeps.md's synopsis of an option (SPEC.toml, DIR: the user's
 FALLS = ("the text says that the line falls (exit 1), and why")
 NOT_RUN = {  # lines of the README and docs/*.md that claim no result, name a command, or fall
     "bid-wbc sweep examples/sweeps/push_map.toml --out out/sweeps/push_map": ROBUSTNESS,
+    "bid-wbc sweep examples/sweeps/biped3d_push_map.toml --out out/sweeps/biped3d_push_map":
+        ROBUSTNESS,
     "bid-wbc sweep examples/sweeps/random_pushes.toml --out out/sweeps/random_pushes": ROBUSTNESS,
     "bid-wbc sweep examples/sweeps/faults.toml --out out/sweeps/faults": ROBUSTNESS,
     "bid-wbc sweep examples/sweeps/floor_change.toml --out out/sweeps/floor_change": ROBUSTNESS,
-    "bid-wbc sweep-report out/sweeps/push_map out/sweeps/random_pushes out/sweeps/faults "
-    "out/sweeps/floor_change --out docs": ROBUSTNESS,
+    "bid-wbc sweep-report out/sweeps/push_map out/sweeps/biped3d_push_map "
+    "out/sweeps/random_pushes out/sweeps/faults out/sweeps/floor_change --out docs": ROBUSTNESS,
     "bid-wbc run": "the docs name the command (the reference's block runs it)",
     "bid-wbc reproduce": ("reproduction.md names the command that generated the page, cli.md "
                           "the command with its options (the reference's block runs it)"),
