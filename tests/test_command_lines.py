@@ -241,6 +241,10 @@ NOT_RUN = {  # lines of the README and docs/*.md that claim no result, name a co
     "bid-wbc run --robot biped3d": (
         FALLS + ": robots.md, the default scenario's 150 N push; "
         "tests/test_multibody_running.py runs its joystick without the push"),
+    "bid-wbc run --robot biped3d --scenario stairs_up_down --out /tmp/stairs": (
+        FALLS + ": terrain.md, biped3d on terrain: the roll momentum on the climb"),
+    "bid-wbc run --robot biped3d --scenario box_jump --out /tmp/box": (
+        FALLS + ": terrain.md, biped3d on terrain: the landing on the box"),
     "bid-wbc bench": "performance.md names the command of its table (as 'bench --json' below)",
     "bid-wbc bench --json": (
         "performance.md names the measurement behind its table (45 s of both cores); the "
