@@ -33,6 +33,8 @@ if __name__ == "__main__":
         print(f"{key:>28} {value:10.2f}" if isinstance(value, float) else f"{key:>28} {value}")
     print("\n".join(summary_lines(tick)))
     loop = bench_multibody_floor(passes)
-    print(f"closed loop {loop['loop_ticks_per_s']:,.0f} ticks/s, floor "
-          f"{loop['floor_ticks_per_s']:,.0f} ticks/s: {100 * loop['loop_over_floor']:.1f} % "
-          "of the floor")
+    path = "compiled tick" if loop["compiled"] else "Python path"
+    print(f"closed loop ({path}) {loop['loop_ticks_per_s']:,.0f} ticks/s, Python path "
+          f"{loop['python_loop_ticks_per_s']:,.0f} ticks/s, floor "
+          f"{loop['floor_ticks_per_s']:,.0f} ticks/s: {100 * loop['loop_over_floor']:.1f} % / "
+          f"{100 * loop['python_loop_over_floor']:.1f} % of the floor")

@@ -320,6 +320,14 @@ def summary_lines(results: dict) -> list[str]:
         if not results["mb_tick_tsid"]:
             lines.append("TSID not importable in this Python: no TSID figures "
                          "(benchmarks/TSID.md)")
+    if "mb_loop_over_floor" in results:  # bid_wbc.bench.run_benchmarks's closed loop
+        path = "compiled tick" if results.get("mb_compiled") else "Python path"
+        lines.append(
+            f"biped3d closed loop: ours ({path}) {results['mb_loop_ticks_per_s']:,.0f} ticks/s, "
+            f"Python path {results['mb_loop_python_ticks_per_s']:,.0f} ticks/s, floor "
+            f"{results['mb_floor_ticks_per_s']:,.0f} ticks/s: "
+            f"{100 * results['mb_loop_over_floor']:.1f} % / "
+            f"{100 * results['mb_loop_python_over_floor']:.1f} % of the floor")
     passes = results.get("pm_passes", results.get("mb_tick_passes"))
     if passes is not None:
         lines.append(f"(medians over {passes} pass{'es' if passes != 1 else ''}, each "

@@ -14,6 +14,7 @@ import copy
 import statistics
 import time
 from contextlib import contextmanager
+from dataclasses import replace
 
 import numpy as np
 
@@ -141,8 +142,6 @@ def bench_multibody_tick(samples: int = 300, duration: float = 2.0) -> dict:
     support (two feet) and flight, and ``p99_us``: the 99th percentile over all the timed stance
     ticks, for the default path (compiled when available), and the same with ``python_``.
     """
-    from dataclasses import replace
-
     from .config import load_controller
     from .assembly import wbc_settings
     from .robot import load_robot
@@ -222,29 +221,48 @@ def bench_tsid_tick(repeats: int = 3) -> dict | None:
     return out
 
 
+def _multibody_controller(compiled: bool):
+    """The closed loop's controller (:data:`MULTIBODY_RUNS`' first) on the compiled tick or the
+    Python path (``[wbc] compiled``)."""
+    name, gait = MULTIBODY_RUNS[0]
+    controller = load_controller(name)
+    return replace(controller, wbc={**controller.wbc, "compiled": compiled}), gait
+
+
+def _time_loop(controller, gait: str, duration: float) -> tuple[float, dict]:
+    """One closed-loop run of biped3d hopping in place: ticks/s and its log."""
+    start = time.perf_counter()
+    result = simulate(controller, _hop_scenario(duration),
+                      RunOptions(robot=MULTIBODY_ROBOT, gait=gait))
+    return result.summary["ticks"] / (time.perf_counter() - start), result.log
+
+
 def bench_multibody_floor(repeats: int = 3, duration: float = 2.0) -> dict:
     """The multibody loop against its floor [ticks/s]: the closed loop of
-    :func:`bench_multibody_loop`, and MuJoCo + Pinocchio alone on the same motion (the loop's
-    torques replayed open loop from its initial state: one control period of ``mj_step`` and
-    one ``pinocchio.computeAllTerms`` on the measured state per tick, nothing else), in turn.
+    :func:`bench_multibody_loop` on the compiled tick (where it is built, else the Python
+    path), the same loop on the Python path, and MuJoCo + Pinocchio alone on the compiled
+    loop's motion (its torques replayed open loop from its initial state: one control period of
+    ``mj_step`` and one ``pinocchio.computeAllTerms`` on the measured state per tick, nothing
+    else), in turn, pass by pass.
 
-    Returns ``loop_ticks_per_s``, ``floor_ticks_per_s`` (medians) and their ratio."""
+    Returns ``loop_ticks_per_s``, ``python_loop_ticks_per_s``, ``floor_ticks_per_s`` (medians),
+    ``loop_over_floor``, ``python_loop_over_floor`` (medians of the per-pass ratios) and
+    ``compiled`` (whether the first loop ran the compiled tick)."""
     import mujoco
     import pinocchio as pin
 
     from .robot import load_robot
     from .sim.mujoco_plant import MujocoPlant
+    from .wbc import compiled
 
-    controller, gait = MULTIBODY_RUNS[0]
+    fast, gait = _multibody_controller(compiled.AVAILABLE)
+    python, _ = _multibody_controller(False)
     robot = load_robot(MULTIBODY_ROBOT)
-    loop, floor = [], []
-    log = None
+    loop, python_loop, floor = [], [], []
     for _ in range(repeats):
-        start = time.perf_counter()
-        result = simulate(controller, _hop_scenario(duration),
-                          RunOptions(robot=MULTIBODY_ROBOT, gait=gait))
-        loop.append(result.summary["ticks"] / (time.perf_counter() - start))
-        log = result.log
+        rate, log = _time_loop(fast, gait, duration)
+        loop.append(rate)
+        python_loop.append(_time_loop(python, gait, duration)[0])
         taus = np.array(log["tau"])
         plant = MujocoPlant(robot, float(log["t"][1] - log["t"][0]), log["q"][0], log["v"][0])
         model, data, ctrl = plant.model, plant.data, plant._ctrl
@@ -261,22 +279,22 @@ def bench_multibody_floor(repeats: int = 3, duration: float = 2.0) -> dict:
             for _ in range(substeps):
                 step(model, data)
         floor.append(len(taus) / (time.perf_counter() - start))
-    loop_rate, floor_rate = statistics.median(loop), statistics.median(floor)
-    return {"loop_ticks_per_s": loop_rate, "floor_ticks_per_s": floor_rate,
-            "loop_over_floor": loop_rate / floor_rate}
+    return {"loop_ticks_per_s": statistics.median(loop),
+            "python_loop_ticks_per_s": statistics.median(python_loop),
+            "floor_ticks_per_s": statistics.median(floor),
+            "loop_over_floor": statistics.median(a / b for a, b in zip(loop, floor)),
+            "python_loop_over_floor": statistics.median(a / b for a, b in zip(python_loop, floor)),
+            "compiled": compiled.AVAILABLE}
 
 
 def bench_multibody_loop(repeats: int = 3, duration: float = 2.0) -> float:
     """Median closed-loop speed [ticks/s] of biped3d hopping in place on both feet in MuJoCo
-    (controller biped3d_hop; template + Pinocchio + QP + MuJoCo + log), ``duration`` [s] runs."""
-    controller, gait = MULTIBODY_RUNS[0]
-    rates = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        result = simulate(controller, _hop_scenario(duration),
-                          RunOptions(robot=MULTIBODY_ROBOT, gait=gait))
-        rates.append(result.summary["ticks"] / (time.perf_counter() - start))
-    return statistics.median(rates)
+    (controller biped3d_hop; template + Pinocchio + QP + MuJoCo + log), ``duration`` [s] runs,
+    on the compiled tick where it is built."""
+    from .wbc import compiled
+
+    controller, gait = _multibody_controller(compiled.AVAILABLE)
+    return statistics.median(_time_loop(controller, gait, duration)[0] for _ in range(repeats))
 
 
 def run_benchmarks(quick: bool = False) -> dict:
@@ -302,8 +320,10 @@ def run_benchmarks(quick: bool = False) -> dict:
             results[f"mb_wbc_{key}_python_over_ours"] = tick[f"python_{key}_us"] / tick[f"{key}_us"]
         floor = bench_multibody_floor(repeats, 0.6 if quick else 2.0)
         results["mb_loop_ticks_per_s"] = floor["loop_ticks_per_s"]
+        results["mb_loop_python_ticks_per_s"] = floor["python_loop_ticks_per_s"]
         results["mb_floor_ticks_per_s"] = floor["floor_ticks_per_s"]
         results["mb_loop_over_floor"] = floor["loop_over_floor"]
+        results["mb_loop_python_over_floor"] = floor["python_loop_over_floor"]
         theirs = bench_tsid_tick(1 if quick else 3)
         if theirs is not None:
             for key in ("single", "double"):

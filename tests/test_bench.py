@@ -34,7 +34,8 @@ def test_bench_json_has_every_figure(capsys):
     results = json.loads(capsys.readouterr().out)
     for key in ("replan_us", "loop_ticks_per_s", "qp_us", "loop_qp_ticks_per_s",
                 "mb_wbc_single_us", "mb_wbc_double_us", "mb_wbc_flight_us", "mb_wbc_p99_us",
-                "mb_loop_ticks_per_s",
+                "mb_loop_ticks_per_s", "mb_loop_python_ticks_per_s", "mb_floor_ticks_per_s",
+                "mb_loop_over_floor", "mb_loop_python_over_floor",
                 # the same-run references (benchmarks/references.py)
                 "pm_loop_ticks_per_s", "pm_reference_ticks_per_s", "pm_loop_over_reference",
                 "mb_tick_single_us", "mb_tick_double_us", "mb_tick_flight_us",
