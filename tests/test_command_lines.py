@@ -197,6 +197,9 @@ ADJUST: dict[str, Adjust] = {
         "its 20 s are tests/test_multibody_raibert.py's run of the same command: 3 s here",
         extra=("--duration", "3"), seconds=3),
     "bid-wbc run --robot bolt --speed 0,0": Adjust("as typed", seconds=10),
+    "bid-wbc run --robot biped3d_point --speed 1,0 --duration 20": Adjust(
+        "its 20 s are tests/test_multibody_running.py's run of the same command (the README's "
+        "row and docs/robots.md): 3 s here", extra=("--duration", "3"), seconds=3),
     # docs/sweeps.md
     "bid-wbc sweep examples/sweeps/push_map.toml --out sweeps/push_map --workers 1": Adjust(
         SHORT_SPECS, files=("sweep specs",), seconds=12),

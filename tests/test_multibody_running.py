@@ -138,3 +138,25 @@ def test_default_scenarios_joystick_runs_on_the_biped():
     scenario = load_scenario("default").with_overrides(pushes=())
     result = simulate("biped3d", scenario, RunOptions(robot="biped3d"))
     assert result.summary["status"] == "ok", result.summary["reason"]
+
+
+def test_biped3d_point_runs_from_standing_on_its_own_controller(tmp_path):
+    """``bid-wbc run --robot biped3d_point --speed 1,0 --duration 20`` as typed (the shipped
+    controllers/biped3d_point.toml: tune's alternating gait with its overrides): no fall, one foot
+    on the ground in every stance, left and right in turn, the typed speed, torques within the
+    URDF's limits."""
+    from bid_wbc.cli import main
+
+    out = tmp_path / "run"
+    assert main(["run", "--robot", "biped3d_point", "--speed", "1,0", "--duration", "20",
+                 "--out", str(out), "--quiet"]) == 0
+    log = dict(np.load(out / "log.npz"))
+    assert log["t"][-1] >= 19.99
+    steps = mb.stances(log)
+    assert len(steps) >= 40
+    contact = log["foot_contact"].astype(bool)
+    assert not contact.all(axis=1).any(), "never both feet on the ground"
+    feet = [int(np.flatnonzero(contact[(a + b) // 2])[0]) for a, b in steps]
+    assert all(x != y for x, y in zip(feet, feet[1:])), "the stance feet must alternate"
+    assert abs(mb.mean_speed_last(log, 10.0) - 1.0) <= 0.1
+    mb.assert_no_fallback_and_torques_within_limits(log, "biped3d_point")

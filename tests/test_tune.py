@@ -106,17 +106,20 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, field):
 
 
 # ----------------------------------------------------------------- shipped = tune + overrides
-@pytest.mark.parametrize("robot", ["g1", "bolt", "biped3d_point"])
-def test_shipped_controller_is_tune_plus_its_overrides(tmp_path, monkeypatch, capsys, robot):
+@pytest.mark.parametrize("robot, gait", [("g1", "two_feet"), ("bolt", "two_feet"),
+                                         ("biped3d_point", "alternating")])
+def test_shipped_controller_is_tune_plus_its_overrides(tmp_path, monkeypatch, capsys, robot,
+                                                       gait):
     """controllers/<robot>.toml is exactly what tune writes with the shipped overrides
     controllers/overrides/<robot>.toml (the command of its header, from any folder)."""
     shipped = data_dir("controllers") / f"{robot}.toml"
     monkeypatch.chdir(tmp_path)
     out = tmp_path / f"{robot}.toml"
-    assert main(["tune", robot, "--gait", "two_feet", "--overrides", robot,
-                 "--out", str(out)]) == 0
+    assert main(["tune", robot, "--gait", gait, "--overrides", robot, "--out", str(out)]) == 0
     assert out.read_text() == shipped.read_text(), \
-        f"regenerate: bid-wbc tune {robot} --gait two_feet --overrides {robot} --out {shipped}"
+        f"regenerate: bid-wbc tune {robot} --gait {gait} --overrides {robot} --out {shipped}"
+    command = f"bid-wbc tune {robot} --gait {gait} --overrides {robot} --out"
+    assert command in (data_dir("overrides") / f"{robot}.toml").read_text()
     items = tomllib.loads((data_dir("overrides") / f"{robot}.toml").read_text())
     controller = load_controller(out)
     for item in items["override"]:
@@ -126,7 +129,8 @@ def test_shipped_controller_is_tune_plus_its_overrides(tmp_path, monkeypatch, ca
                    for line in out.read_text().splitlines()), item["key"]
         if table == "template":
             assert getattr(controller.template, key) == item.get("value"), item["key"]
-    assert controller.template.command_accel is None  # unset: no command shaping
+    # the hoppers unset the command shaping; the runner keeps tune's
+    assert (controller.template.command_accel is None) == (gait == "two_feet")
 
 
 GOOD = '[[override]]\nkey = "template.stance_time"\nvalue = 0.16\nreason = "longer"\n'
