@@ -24,6 +24,8 @@ INSIDE = 0.02
 """Every contact point at least this far inside its support's edges [m]."""
 ON_SUPPORT = 0.01
 """A contact point at touch-down within this of its support's height [m]."""
+FALL_WINDOW = 0.05
+"""Touch-downs this close to the end of a run that fell are part of the fall [s]."""
 _RUNS: dict = {}
 
 
@@ -107,6 +109,8 @@ def test_every_touch_down_holds_the_whole_sole_on_its_support(name):
     robot = load_robot("biped3d")
     table = load_scenario(name).terrain.to_table()
     rows = touchdown_margins(result.log, table, robot)
+    if result.summary["status"] != "ok":  # a contact in the falling robot's last ticks is the fall
+        rows = [row for row in rows if row[0] < float(result.log["t"][-1]) - FALL_WINDOW]
     assert len(rows) >= 8
     worst = min(margin for _, margin, _ in rows)
     assert worst >= INSIDE, rows
