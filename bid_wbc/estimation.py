@@ -47,6 +47,9 @@ class RobotState(NamedTuple):
     true_feet: np.ndarray | None
 
 
+_new = tuple.__new__
+
+
 class Estimator(Protocol):
     """Turns a measurement into a :class:`RobotState` (once a tick)."""
 
@@ -72,7 +75,9 @@ class PointMassEstimator:
             feet, contact = measurement.feet, measurement.foot_contact
         else:
             feet = contact = None
-        return RobotState(com_pos, com_vel, feet, contact, measurement, com_pos, com_vel, feet)
+        # RobotState(...) without the NamedTuple's Python-level __new__ (once a tick)
+        return _new(RobotState, (com_pos, com_vel, feet, contact, measurement, com_pos, com_vel,
+                                 feet))
 
     def shifted(self, measurement: Measurement, pos_offset: np.ndarray,
                 vel_offset: np.ndarray) -> Measurement:

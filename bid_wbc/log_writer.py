@@ -13,6 +13,12 @@ from .log import FAULT_FIELDS, LogBuffer, multibody_fields
 from .templates import TemplateCommand
 from .trackers import TrackerOutput
 
+_BEFORE_STEP = ("t", "com_pos", "com_vel", "phase", "stance_leg", "foot_pos", "f_leg_des",
+                "f_ext", "foot_targets", "target_legs", "joystick_pos", "joystick_yaw", "cmd_vel",
+                "cmd_yaw_rate", "t_stance", "qp_status", "qp_iterations", "qp_active",
+                "f_contact", "com_td_target")
+"""The fields :meth:`LogWriter.before_step` writes every tick, in the order it unpacks them."""
+
 PLAN_POINTS_PER_SEGMENT = 8
 """Points per segment of the logged planned CoM path (``com_plan``, five segments)."""
 
@@ -37,6 +43,7 @@ class LogWriter:
         self.faulty = faulty
         self.template = template if record_plan else None
         self.joystick = joystick
+        self._columns = tuple(self.arrays[name] for name in _BEFORE_STEP)
 
     def before_step(self, k: int, t: float, state: RobotState, command: TemplateCommand,
                     output: TrackerOutput, typed: tuple[float, float, float],
@@ -45,29 +52,32 @@ class LogWriter:
         yaw rate) as typed."""
         a = self.arrays
         joystick = self.joystick
-        a["t"][k] = t
-        a["com_pos"][k] = state.true_com_pos
-        a["com_vel"][k] = state.true_com_vel
+        (times, com_pos, com_vel, phase, stance_leg, foot_pos, f_leg_des, f_ext_, foot_targets,
+         target_legs, joystick_pos, joystick_yaw, cmd_vel, cmd_yaw_rate, t_stance, qp_status,
+         qp_iterations, qp_active, f_contact, com_td_target) = self._columns
+        times[k] = t
+        com_pos[k] = state.true_com_pos
+        com_vel[k] = state.true_com_vel
         if self.faulty:
             a["com_pos_meas"][k] = state.com_pos
             a["com_vel_meas"][k] = state.com_vel
-        a["phase"][k] = command.phase
-        a["stance_leg"][k] = command.stance_leg
-        a["foot_pos"][k] = output.feet if output.feet is not None else state.true_feet
-        a["f_leg_des"][k] = command.f_leg_des if command.stance_leg >= 0 else 0.0
-        a["f_ext"][k] = f_ext
-        a["foot_targets"][k] = command.foot_targets
-        a["target_legs"][k] = command.target_legs
-        a["joystick_pos"][k] = joystick.pos
-        a["joystick_yaw"][k] = joystick.yaw
-        a["cmd_vel"][k] = typed[:2]
-        a["cmd_yaw_rate"][k] = typed[2]
-        a["t_stance"][k] = command.t_stance
-        a["qp_status"][k] = output.qp_status
-        a["qp_iterations"][k] = output.qp_iterations
-        a["qp_active"][k] = output.qp_active
-        a["f_contact"][k] = output.f_contact
-        a["com_td_target"][k] = command.com_td_target
+        phase[k] = command.phase
+        stance_leg[k] = command.stance_leg
+        foot_pos[k] = output.feet if output.feet is not None else state.true_feet
+        f_leg_des[k] = command.f_leg_des if command.stance_leg >= 0 else 0.0
+        f_ext_[k] = f_ext
+        foot_targets[k] = command.foot_targets
+        target_legs[k] = command.target_legs
+        joystick_pos[k] = joystick.pos
+        joystick_yaw[k] = joystick.yaw
+        cmd_vel[k] = typed[:2]
+        cmd_yaw_rate[k] = typed[2]
+        t_stance[k] = command.t_stance
+        qp_status[k] = output.qp_status
+        qp_iterations[k] = output.qp_iterations
+        qp_active[k] = output.qp_active
+        f_contact[k] = output.f_contact
+        com_td_target[k] = command.com_td_target
         if self.template is not None:
             a["com_plan"][k] = self.template.planned_path(command, t, state,
                                                           PLAN_POINTS_PER_SEGMENT)
@@ -77,7 +87,7 @@ class LogWriter:
         """The rest of row ``k``: the force that acted during the step, and for a multibody
         robot its state before the step, the torques the plant applied, the contacts and the
         measured and planned forces on the feet; ``measured``: the measurement after the step.
-        Returns the row (views)."""
+        :meth:`row` gives the row."""
         a = self.arrays
         a["f_leg"][k] = plant.applied_force(measured)
         if self.multibody:
@@ -89,6 +99,9 @@ class LogWriter:
             a["foot_force"][k] = measured.foot_force
             a["foot_force_qp"][k] = output.foot_force
         self.buffer.size = k + 1
+
+    def row(self, k: int) -> dict[str, np.ndarray]:
+        """Row ``k`` of every array (views, for live viewers)."""
         return self.buffer.row(k)
 
     def finish(self) -> dict[str, np.ndarray]:

@@ -126,13 +126,16 @@ def leg_length(state, command, feet: np.ndarray) -> float:
     """Distance from the true CoM to the stance foot (two feet: their middle) [m]."""
     foot = feet[command.stance_leg] if len(command.stance_legs) == 1 else feet.mean(axis=0)
     d = state.true_com_pos - foot
-    return math.sqrt(d @ d)
+    return math.sqrt(np.dot(d, d))  # np.dot: the BLAS dot product of @, with less overhead
 
 
 def non_finite(command, output) -> bool:
     """Whether a tick's commands hold a non-finite force, torque or foot target."""
     f = output.f_contact
-    return not math.isfinite(f[0] + f[1] + f[2] + command.foot_targets.sum() + output.tau.sum())
+    total = f[0] + f[1] + f[2] + command.foot_targets.sum()
+    if output.tau.size:  # the point mass has no torques (their sum, 0.0, changes nothing)
+        total += output.tau.sum()
+    return not math.isfinite(total)
 
 
 def run_loop(parts, scenario: Scenario, writer: LogWriter, max_leg_length: float | None,
@@ -172,10 +175,11 @@ def run_loop(parts, scenario: Scenario, writer: LogWriter, max_leg_length: float
         plant.step(output.command, f_ext)
         joystick.integrate(dt)
         measured = plant.measure()
-        row = writer.after_step(k, state, output, plant, measured)
+        writer.after_step(k, state, output, plant, measured)
         if on_tick is not None:
-            on_tick(row)
-        if not math.isfinite(measured.q @ measured.q + measured.v @ measured.v):
+            on_tick(writer.row(k))
+        q, v = measured.q, measured.v
+        if not math.isfinite(np.dot(q, q) + np.dot(v, v)):
             fell = "non-finite state"
         else:
             fell = plant.fell(measured)

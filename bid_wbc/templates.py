@@ -77,15 +77,19 @@ class Template(Protocol):
         """The planned CoM path of this tick, (5 * points_per_segment, 3) [m], for drawing."""
 
 
+_new = tuple.__new__
+"""_new(TemplateCommand, (...)): without the NamedTuple's Python-level __new__ (once a tick)."""
+
+
 def _command(out, joystick, ahead: float) -> TemplateCommand:
     """A planner's output as a :class:`TemplateCommand`; the swing feet land turned to the
     heading ``ahead`` seconds from now (the middle of their stance: in a turn the torso, held by
     the planted foot, then lags the joystick by no more than it leads)."""
     yaw, yaw_rate = joystick.yaw, joystick.yaw_rate
-    return TemplateCommand(
+    return _new(TemplateCommand, (  # TemplateCommand(...), the fields in their order
         out.phase, out.stance_leg, out.stance_legs, out.t_stance, out.f_com_des, out.f_leg_des,
         out.foot_targets, out.target_legs, out.foot_refs, out.foot_vel, out.foot_acc,
-        out.com_td_target, yaw, yaw_rate, yaw + yaw_rate * ahead, {"plan": out})
+        out.com_td_target, yaw, yaw_rate, yaw + yaw_rate * ahead, {"plan": out}))
 
 
 class BidTemplate:

@@ -53,6 +53,8 @@ class Tracker(Protocol):
 
 
 _EMPTY = np.zeros(0)
+_new = tuple.__new__
+"""_new(TrackerOutput, (...)): without the NamedTuple's Python-level __new__ (once a tick)."""
 
 
 class PointMassTracker:
@@ -70,9 +72,10 @@ class PointMassTracker:
         stance_foot = feet[leg] if leg >= 0 else None
         tracked = self.force_law.track(state.com_pos, state.com_vel, stance_foot,
                                        command.f_leg_des)
-        return TrackerOutput(PointMassCommand(tracked.f_leg, feet, leg), tracked.f_leg,
-                             tracked.qp_status, tracked.qp_iterations, tracked.qp_active,
-                             None, feet, _EMPTY)
+        f_leg = tracked.f_leg
+        return _new(TrackerOutput, (_new(PointMassCommand, (f_leg, feet, leg)), f_leg,
+                                    tracked.qp_status, tracked.qp_iterations,
+                                    tracked.qp_active, None, feet, _EMPTY))
 
 
 class MultibodyTracker:

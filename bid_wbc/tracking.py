@@ -43,10 +43,14 @@ class TrackResult(NamedTuple):
 def project_on_leg(f_leg_des: np.ndarray, com_pos: np.ndarray, foot: np.ndarray) -> np.ndarray:
     """F_leg,f = u u^T F_leg,des (29), u = (foot - CoM) / |foot - CoM|."""
     u = foot - com_pos
-    length2 = u @ u
+    length2 = np.dot(u, u)  # np.dot: the BLAS dot product of @, with less overhead
     if length2 == 0.0:
         return _ZERO3.copy()
-    return u * ((u @ f_leg_des) / length2)
+    return u * (np.dot(u, f_leg_des) / length2)
+
+
+_NO_FORCE = TrackResult(_ZERO3)
+"""The projection's result in flight: no leg force."""
 
 
 class DirectTracker:
@@ -65,7 +69,7 @@ class ProjectionTracker:
 
     def track(self, com_pos, com_vel, stance_foot, f_leg_des) -> TrackResult:
         if stance_foot is None:
-            return TrackResult(_ZERO3)
+            return _NO_FORCE
         return TrackResult(project_on_leg(f_leg_des, com_pos, stance_foot))
 
 

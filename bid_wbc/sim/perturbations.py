@@ -26,6 +26,10 @@ class ForceWindow:
                               "finite times with 0 <= start < end [s]")
 
 
+_NO_FORCE = np.zeros(3)
+_NO_FORCE.flags.writeable = False  # shared by every tick without a push
+
+
 class ForceSchedule:
     """Sum of :class:`ForceWindow` s; gives the exact mean force over a tick."""
 
@@ -35,10 +39,12 @@ class ForceSchedule:
 
     def mean_force(self, t: float, dt: float) -> np.ndarray:
         """Mean external force (3,) [N] over [t, t + dt]: each window weighted by its overlap."""
-        total = np.zeros(3)
+        total = None
         for window, force in zip(self.windows, self._forces):
             overlap = min(window.end, t + dt) - max(window.start, t)
             if overlap > 0.0:
+                if total is None:
+                    total = np.zeros(3)
                 total += force * (min(overlap, dt) / dt)
-        return total
+        return _NO_FORCE if total is None else total
 

@@ -18,7 +18,11 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import ConfigError
+from ..floats import floats
 from .plant import Measurement
+
+
+_new = tuple.__new__
 
 
 class PointMassCommand(NamedTuple):
@@ -47,6 +51,7 @@ class PointMassBiped:
             raise ConfigError("mass", mass, "must be > 0 [kg]")
         self.mass = float(mass)
         self.gravity = np.array([0.0, 0.0, -float(gravity)])
+        self._gravity = self.gravity.tolist()
         self.com_pos = np.array(com_pos, dtype=float).reshape(3)
         self.com_vel = np.array(com_vel, dtype=float).reshape(3)
         self.feet = np.array(feet, dtype=float).reshape(2, 3)
@@ -58,16 +63,19 @@ class PointMassBiped:
 
     def measure(self) -> Measurement:
         """CoM position and velocity as (q, v); the stance foot's contact flag and its force."""
-        contact = np.array([self.stance_leg == 0, self.stance_leg == 1])
+        stance_leg = self.stance_leg
+        contact = np.array((stance_leg == 0, stance_leg == 1))
         if self.ground is not None:
             for leg in (0, 1):
                 x, y, z = self.feet[leg]
                 contact[leg] |= z <= self.ground.height(x, y) + 1e-9
         foot_force = np.zeros((2, 3))
-        if self.stance_leg >= 0:
-            foot_force[self.stance_leg] = self.f_leg
+        if stance_leg >= 0:
+            foot_force[stance_leg] = self.f_leg
         feet = self.feet.copy() if self.ground is not None else None
-        return Measurement(self.com_pos.copy(), self.com_vel.copy(), contact, foot_force, feet)
+        # step() replaces com_pos and com_vel by new arrays: these stay the measured values
+        # Measurement(...) without the NamedTuple's Python-level __new__ (once a tick)
+        return _new(Measurement, (self.com_pos, self.com_vel, contact, foot_force, feet))
 
     @property
     def applied_command(self) -> np.ndarray:
@@ -107,6 +115,10 @@ class PointMassBiped:
         """Move the massless feet for this tick: the swing feet to their references; a new stance
         foot lands at its reference and then stays there."""
         ground = self.ground
+        if ground is None and (stance_leg < 0 or self.stance_leg != stance_leg):
+            self.feet[:] = foot_refs  # no stance foot held: both feet move (one copy)
+            self.stance_leg = stance_leg
+            return
         for leg in (0, 1):
             if leg == stance_leg and self.stance_leg == stance_leg:
                 continue  # the stance foot does not move
@@ -124,7 +136,17 @@ class PointMassBiped:
         self.place_feet(command.foot_refs, command.stance_leg)
         f_leg = command.f_leg
         self.f_leg = f_leg
-        dt = self.dt
-        acc = (f_leg + f_ext) / self.mass + self.gravity
-        self.com_pos += self.com_vel * dt + 0.5 * dt * dt * acc
-        self.com_vel += acc * dt
+        dt, mass = self.dt, self.mass
+        hold = 0.5 * dt * dt
+        # acc = (f_leg + f_ext) / m + g, pos += vel dt + dt^2 / 2 acc, vel += acc dt, written per
+        # axis with the same floating-point operations as the array expressions (3-vectors: the
+        # floats are faster than numpy); new arrays, so that a measurement keeps its values
+        fx, fy, fz = floats(f_leg)
+        ex, ey, ez = floats(f_ext)
+        gx, gy, gz = self._gravity
+        ax, ay, az = (fx + ex) / mass + gx, (fy + ey) / mass + gy, (fz + ez) / mass + gz
+        x, y, z = self.com_pos.tolist()
+        vx, vy, vz = self.com_vel.tolist()
+        self.com_pos = np.array((x + (vx * dt + hold * ax), y + (vy * dt + hold * ay),
+                                 z + (vz * dt + hold * az)))
+        self.com_vel = np.array((vx + ax * dt, vy + ay * dt, vz + az * dt))

@@ -6,6 +6,11 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..floats import floats
+
+
+_new = tuple.__new__  # _new(Cls, (...)): a NamedTuple without its Python-level __new__
+
 
 class FlightPrediction(NamedTuple):
     """Predicted touch-down of a ballistic flight.
@@ -46,10 +51,10 @@ def time_to_touchdown(z: float, zdot: float, z_td: float, gravity: float) -> flo
 def predict_touchdown(pos: np.ndarray, vel: np.ndarray, z_floor: float, dz_td_des: float,
                       apex_td_min: float, gravity: float) -> FlightPrediction:
     """Touch-down state of the ballistic flight through (pos, vel), eqs. (3), (4), (6), (7)."""
-    z, zdot = float(pos[2]), float(vel[2])
+    x, y, z = floats(pos)
+    xdot, ydot, zdot = floats(vel)
     dz_td = touchdown_height(z, zdot, z_floor, dz_td_des, apex_td_min, gravity)
     dt = time_to_touchdown(z, zdot, z_floor + dz_td, gravity)
-    pos_td = np.array([pos[0] + vel[0] * dt, pos[1] + vel[1] * dt,
-                       z + zdot * dt - 0.5 * gravity * dt * dt])  # (3)
-    vel_td = np.array([vel[0], vel[1], zdot - gravity * dt])  # (4)
-    return FlightPrediction(dt, pos_td, vel_td, dz_td)
+    pos_td = np.array((x + xdot * dt, y + ydot * dt, z + zdot * dt - 0.5 * gravity * dt * dt))  # (3)
+    vel_td = np.array((xdot, ydot, zdot - gravity * dt))  # (4)
+    return _new(FlightPrediction, (dt, pos_td, vel_td, dz_td))  # FlightPrediction(...), faster

@@ -79,7 +79,53 @@ def focus_horizontal(pos_td, vel_td, target_td2, flight_time: float, z_coeffs,
     ``target_td2``: desired CoM position (2,) at the next touch-down [m];
     ``flight_time``: T_f of the flight after this stance [s]; ``z_coeffs``: the six coefficients
     of the vertical plan.  Returns the coefficient rows of x and y, the mean CMP and its RMS
-    deviation, as plain floats.
+    deviation, as plain floats (:func:`focus_xy` on the floats of the arguments).
+    """
+    return focus_xy(float(pos_td[0]), float(pos_td[1]), float(vel_td[0]), float(vel_td[1]),
+                    float(target_td2[0]), float(target_td2[1]), flight_time, z_coeffs, nodes,
+                    z_floor)
+
+
+def focus_xy(x_td: float, y_td: float, xdot_td: float, ydot_td: float, x_target: float,
+             y_target: float, flight_time: float, z_coeffs, nodes: CmpNodes,
+             z_floor: float) -> tuple[list, list, list]:
+    """:func:`focus_horizontal` on plain floats: the touch-down state (``x_td``, ``y_td`` [m],
+    ``xdot_td``, ``ydot_td`` [m/s]) and the next touch-down target (``x_target``, ``y_target``
+    [m]) of (18); :func:`focus_with` the :func:`focus_moments` of the vertical plan."""
+    return focus_with(focus_moments(z_coeffs, flight_time, nodes, z_floor), x_td, y_td,
+                      xdot_td, ydot_td, x_target, y_target)
+
+
+class FocusMoments(NamedTuple):
+    """What the focusing (21)-(27) of a stance needs of its vertical plan and flight time T_f
+    (:func:`focus_moments`): the same for x and y and for every horizontal touch-down state.
+
+    ``stance_time`` T_s and ``t_cycle`` = T_s + T_f [s]; ``alpha4`` and ``d`` = alpha5 / alpha4
+    of (18) in (p4, p5); ``k_rr``: alpha of (25); the covariances ``k_ta``, ``k_tb``, ``k_ab``,
+    ``k_aa`` (23) of t_s and the CMP quintics A, B over the nodes and their means ``mean_a``,
+    ``mean_b``; ``t_mean`` and ``t_var``: mean and variance of t_s over the nodes.
+    """
+
+    stance_time: float
+    t_cycle: float
+    alpha4: float
+    d: float
+    k_rr: float
+    k_ta: float
+    k_tb: float
+    k_ab: float
+    k_aa: float
+    mean_a: float
+    mean_b: float
+    t_mean: float
+    t_var: float
+
+
+def focus_moments(z_coeffs, flight_time: float, nodes: CmpNodes,
+                  z_floor: float) -> FocusMoments:
+    """The part of the focusing (18)-(27) that depends on the vertical plan ``z_coeffs`` (its
+    six coefficients), the flight time T_f [s] after the stance and the ground ``z_floor`` [m]
+    only (:class:`FocusMoments`).
 
     The first three BCs of (19) fix p0 = chi_TD, p1 = chidot_TD, p2 = 0, and chiddot(T_s) = 0
     gives p3 = -2 T_s p4 - (10/3) T_s^2 p5.  The stance is then parameterised by (p4, p5): the
@@ -92,19 +138,20 @@ def focus_horizontal(pos_td, vel_td, target_td2, flight_time: float, z_coeffs,
     # f_chi / f_z = (12 p4 + 20 p5 (t_s + T_s)) / (12 p4_z) for planned stances (both accelerations
     # carry t_s (t_s - T_s)), so (21) is chi - zeta (12 p4 + 20 p5 (t_s + T_s)) with the quartic
     # zeta = (z - z_floor) / (12 p4_z)
-    p0z, p1z, p2z, p3z, p4z = (float(c) for c in z_coeffs[:5])
+    p0z, p1z, p2z, p3z, p4z = map(float, z_coeffs[:5])
     k = 1.0 / (12.0 * p4z)
     z0, z1, z2, z3, z4 = (p0z - z_floor) * k, p1z * k, p2z * k, p3z * k, p4z * k
     cmp_a = (-12.0 * z0, -12.0 * z1, -12.0 * z2, -2.0 * T - 12.0 * z3, 1.0 - 12.0 * z4, 0.0)
     cmp_b = (-20.0 * T * z0, -20.0 * (T * z1 + z0), -20.0 * (T * z2 + z1),
              -10.0 / 3.0 * T * T - 20.0 * (T * z3 + z2), -20.0 * (T * z4 + z3), 1.0 - 20.0 * z4)
     # discretised means and mean squares (22), (25): sums over the Gauss nodes, written with the
-    # node moment matrix H = sum_k w_k t(t_k) t(t_k)^T (row 0: means, row 1: products with t_s)
+    # node moment matrix H = sum_k w_k t(t_k) t(t_k)^T (row 0: means, row 1: products with t_s);
+    # np.dot: the same BLAS products as the @ operator, with less call overhead
     basis = np.array((cmp_a, cmp_b))
-    moments = basis @ nodes.moments  # (2, 6)
-    (aa, ab), (_, bb) = (moments @ basis.T).tolist()
-    (mean_a, t_a), (mean_b, t_b) = moments[:, :2].tolist()
-    t_mean, tt = nodes.t_mean, nodes.t_var
+    moments = np.dot(basis, nodes.moments)  # (2, 6)
+    (aa, ab), (_, bb) = np.dot(moments, basis.T).tolist()
+    (mean_a, t_a, *_), (mean_b, t_b, *_) = moments.tolist()
+    t_mean = nodes.t_mean
     # covariances k^T of (23) between t_s, A and B
     k_aa, k_ab, k_bb = aa - mean_a * mean_a, ab - mean_a * mean_b, bb - mean_b * mean_b
     k_ta, k_tb = t_a - t_mean * mean_a, t_b - t_mean * mean_b
@@ -113,14 +160,27 @@ def focus_horizontal(pos_td, vel_td, target_td2, flight_time: float, z_coeffs,
     alpha5 = -T**4 * (7.0 / 3.0 * T + 5.0 * Tf)  # (18) on p5
     d = alpha5 / alpha4  # p4 = c - d p5 on the constraint
     k_rr = k_bb - 2.0 * d * k_ab + d * d * k_aa  # alpha of (25): spread along the free direction
+    return FocusMoments(T, T + Tf, alpha4, d, k_rr, k_ta, k_tb, k_ab, k_aa, mean_a, mean_b,
+                        t_mean, nodes.t_var)
+
+
+def focus_with(m: FocusMoments, x_td: float, y_td: float, xdot_td: float, ydot_td: float,
+               x_target: float, y_target: float) -> tuple[list, list, list]:
+    """The focused x(t_s), y(t_s) (20), (27) of a stance with the vertical part ``m``
+    (:func:`focus_moments`) from the horizontal touch-down state (``x_td``, ``y_td`` [m],
+    ``xdot_td``, ``ydot_td`` [m/s]) towards the next touch-down target (``x_target``,
+    ``y_target`` [m], (18)): the coefficient rows of x and y, the mean CMP and its RMS
+    deviation, as plain floats."""
+    T, t_cycle, alpha4, d, k_rr, k_ta, k_tb, k_ab, k_aa, mean_a, mean_b, t_mean, tt = m
+    beta_p1, beta_c = k_tb - d * k_ta, k_ab - d * k_aa  # the same for x and y
+    p3_p4, p3_p5 = -2.0 * T, 10.0 / 3.0 * T * T
     coeffs, cmp_mean, cmp_rms = [], [], []
-    for p0, p1, target in ((float(pos_td[0]), float(vel_td[0]), float(target_td2[0])),
-                           (float(pos_td[1]), float(vel_td[1]), float(target_td2[1]))):
-        c = (target - p0 - p1 * (T + Tf)) / alpha4
-        beta_half = p1 * (k_tb - d * k_ta) + c * (k_ab - d * k_aa)  # beta / 2 of (25)
+    for p0, p1, target in ((x_td, xdot_td, x_target), (y_td, ydot_td, y_target)):
+        c = (target - p0 - p1 * t_cycle) / alpha4
+        beta_half = p1 * beta_p1 + c * beta_c  # beta / 2 of (25)
         p5 = -beta_half / k_rr if k_rr > 0.0 else 0.0  # (27)
         p4 = c - d * p5
-        p3 = -2.0 * T * p4 - 10.0 / 3.0 * T * T * p5
+        p3 = p3_p4 * p4 - p3_p5 * p5  # -2 T_s p4 - 10/3 T_s^2 p5
         gamma = p1 * p1 * tt + 2.0 * p1 * c * k_ta + c * c * k_aa  # gamma of (25)
         coeffs.append([p0, p1, 0.0, p3, p4, p5])  # (20)
         cmp_mean.append(p0 + p1 * t_mean + p4 * mean_a + p5 * mean_b)  # (22)

@@ -37,12 +37,14 @@ from .phase import Phase, PhaseMachine, other_leg
 from .polynomials import position_rows
 from .reach import FootReach
 from .replan import expected_state, push_only, replan_stance, replanning
-from .stance import StancePlan, plan_stance
+from .stance import StancePlan, VerticalMemo, plan_stance
 from .sole import Sole
 from .steering import LEFT, RIGHT, Joystick
-from .swing import swing_state
+from .swing import swing_state, swing_values
 
 
+_FLIGHT, _STANCE = Phase.FLIGHT, Phase.STANCE
+_new = tuple.__new__  # _new(TemplateOutput, (...)): without the NamedTuple's Python-level __new__
 _KEPT_PLANS = 8
 """Most stance plans :meth:`BidPlanner._plan_flat` keeps (the previews of one stance tick are
 two)."""
@@ -114,6 +116,7 @@ class BidPlanner:
         self.dt = dt
         self.joystick = joystick
         self.nodes = CmpNodes(params.stance_time, params.cmp_nodes)
+        self._verticals = VerticalMemo(params, self.nodes)  # flat floor: see plan_stance
         self.gravity_force = np.array([0.0, 0.0, -params.mass * params.gravity])  # m g (1)
         leg = LEFT if params.first_stance_leg == "left" else RIGHT
         self.machine = PhaseMachine(dt=dt, stance_time=params.stance_time, next_leg=leg)
@@ -138,6 +141,7 @@ class BidPlanner:
         self._first_ground: float | None = None  # terrain: ground under the next foot [m]
         self._td_height = -np.inf  # terrain: CoM height of the predicted touch-down [m]
         self._plans: dict[tuple, tuple[StancePlan, bytes]] = {}  # kept plans, see _plan_flat
+        self._after: dict[int, tuple] = {}  # kept next touch-down states, see _touchdown_after
         self.reach = FootReach.of(params)  # None: the paper's template (no leg to reach with)
 
     def _foot_offset(self, leg: int) -> np.ndarray:
@@ -191,21 +195,25 @@ class BidPlanner:
         hold still); a flight replan never does, so flight ticks plan without the bookkeeping.
         """
         target_fn = self._target(t_now)
-        foothold = self._foothold(leg, pos, vel, foot, t_start - t_now)
-        if self.machine.phase is not Phase.STANCE or foot is not None:
+        foothold = None if foot is None and self.reach is None else \
+            self._foothold(leg, pos, vel, foot, t_start - t_now)
+        if self.machine.phase is not _STANCE or foot is not None:
             return plan_stance(self.params, self.nodes, leg, t_start, pos, vel, target_fn,
-                               foothold=foothold)
-        key = (leg, t_start, pos.tobytes(), vel.tobytes(), self.joystick.yaw,
-               self.joystick.yaw_rate)
+                               foothold=foothold, memo=self._verticals)
+        joystick = self.joystick
+        key = (leg, t_start, pos.tobytes(), vel.tobytes(), joystick.yaw, joystick.yaw_rate)
         kept = self._plans.get(key)
-        if kept is not None and (target_fn(kept[0].t_next_touchdown, other_leg(leg)).tobytes()
+        if kept is not None and (target_fn(kept[0].t_next_touchdown, 1 - leg).tobytes()
                                  == kept[1]):
             return kept[0]
         plan = plan_stance(self.params, self.nodes, leg, t_start, pos, vel, target_fn,
-                           foothold=foothold)
+                           foothold=foothold, memo=self._verticals)
         if len(self._plans) >= _KEPT_PLANS:
             self._plans.clear()
-        self._plans[key] = (plan, target_fn(plan.t_next_touchdown, other_leg(leg)).tobytes())
+        # the target plan_stance asked target_fn for (a foothold may have moved the plan's)
+        target = plan.target_next if foothold is None else \
+            target_fn(plan.t_next_touchdown, 1 - leg)
+        self._plans[key] = (plan, target.tobytes())
         return plan
 
     def _foothold(self, leg: int, pos: np.ndarray, vel: np.ndarray,
@@ -223,11 +231,25 @@ class BidPlanner:
         return self.reach.foothold(leg, pos, vel, yaw, self.params.stance_time)
 
     def _next_after(self, plan: StancePlan, t_now: float) -> StancePlan:
-        pos, vel = plan.next_touchdown_state(self.params.gravity)
+        pos, vel = self._touchdown_after(plan)
+        if self.terrain is None:  # the flat floor: _plan's first case
+            return self._plan_flat(1 - plan.leg, plan.t_next_touchdown, pos, vel, t_now)
         if plan.ground is None:
             return self._plan(other_leg(plan.leg), plan.t_next_touchdown, pos, vel, t_now)
         return self._plan(other_leg(plan.leg), plan.t_next_touchdown, pos, vel, t_now,
                           plan.ground.next)
+
+    def _touchdown_after(self, plan: StancePlan) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`StancePlan.next_touchdown_state` of ``plan``; in stance, kept for the plans
+        the previews use again at every tick (the current stance, the first preview)."""
+        if self.machine.phase is not _STANCE:
+            return plan.next_touchdown_state(self.params.gravity)
+        kept = self._after.get(id(plan))
+        if kept is None or kept[0] is not plan:
+            if len(self._after) >= _KEPT_PLANS:
+                self._after.clear()
+            kept = self._after[id(plan)] = (plan, *plan.next_touchdown_state(self.params.gravity))
+        return kept[1], kept[2]
 
     def _replan_flight_on_terrain(self, t: float, com_pos: np.ndarray,
                                   com_vel: np.ndarray) -> StancePlan:
@@ -260,9 +282,11 @@ class BidPlanner:
         td = predict_touchdown(com_pos, com_vel, p.z_floor, p.touchdown_height, p.apex_td_min,
                                p.gravity)
         self._td_height = p.z_floor + td.dz_touchdown
-        self._absorb(td.vel)
-        self._follow(td.pos, td.dt_touchdown, self.machine.next_leg)
-        first = self._plan(self.machine.next_leg, t + td.dt_touchdown, td.pos, td.vel, t)
+        if p.velocity_error_max is not None:
+            self._absorb(td.vel)
+        if p.path_error_max is not None:
+            self._follow(td.pos, td.dt_touchdown, self.machine.next_leg)
+        first = self._plan_flat(self.machine.next_leg, t + td.dt_touchdown, td.pos, td.vel, t)
         return first, self._next_after(first, t)
 
     def _absorb(self, vel_td: np.ndarray) -> None:
@@ -318,7 +342,7 @@ class BidPlanner:
                 self.lift_time[leg] = t
             machine.start_flight()
             self.stance = None
-        if machine.phase is Phase.FLIGHT:
+        if machine.phase is _FLIGHT:
             if foot_contact is None:
                 dz_td = touchdown_height(z, zdot, p.z_floor, p.touchdown_height, p.apex_td_min,
                                          p.gravity)
@@ -345,7 +369,7 @@ class BidPlanner:
                                              foot=np.asarray(foot, float))
                     self._first_ground = None
 
-        if machine.phase is Phase.STANCE:
+        if machine.phase is _STANCE:
             t_s = machine.t_stance
             replan = p.replan_stance and replanning(t_s, p.stance_time, self.dt)
             if replan:
@@ -357,12 +381,14 @@ class BidPlanner:
             if p.replan_stance:
                 self._expected = expected_state(com_pos, com_vel, acc, self.dt)
                 f_com = push_only(f_com, self.gravity_force)
+            f_leg = f_com - self.gravity_force  # (1)
             first = self._next_after(stance, t)
             second = self._next_after(first, t)
         else:
             stance = None
             first, second = self.replan_flight(t, com_pos, com_vel)
-            f_com = self.gravity_force.copy()  # no leg force in flight
+            # no leg force in flight: F_CoM = m g, F_leg = F_CoM - m g = 0 (1)
+            f_com, f_leg = self.gravity_force.copy(), np.zeros(3)
 
         foot_refs, foot_vel, foot_acc = np.empty((2, 3)), np.zeros((2, 3)), np.zeros((2, 3))
         if two_feet:
@@ -380,9 +406,11 @@ class BidPlanner:
                 leg = plan.leg
                 if stance is not None and leg == stance.leg:
                     continue
-                foot_refs[leg], foot_vel[leg], foot_acc[leg] = swing_state(
-                    self.lift_pos[leg], plan.foot, self.lift_time[leg], plan.t_start, t,
+                foot_refs[leg], vel, acc = swing_values(
+                    self.lift_pos[leg], plan.foot, float(self.lift_time[leg]), plan.t_start, t,
                     self._lift_height(leg, plan.foot))
+                if vel is not None:  # else the foot rests: zero velocity and acceleration
+                    foot_vel[leg], foot_acc[leg] = vel, acc
                 if feet is not None and stance is None and plan is first \
                         and z < self._td_height:
                     # late: no contact where the touch-down was planned (lower ground, a swing
@@ -401,12 +429,13 @@ class BidPlanner:
         else:  # the first flight: no stance has planned a touch-down yet
             td_target = first.coeffs[:, 0].copy()
 
-        out = TemplateOutput(
-            phase=machine.phase, stance_leg=machine.stance_leg, t_stance=machine.t_stance,
-            t_flight=machine.t_flight, f_com_des=f_com, f_leg_des=f_com - self.gravity_force,
-            foot_targets=np.array((first.foot, second.foot)), target_legs=(first.leg, second.leg),
-            foot_refs=foot_refs, stance=stance, preview=(first, second), foot_vel=foot_vel,
-            foot_acc=foot_acc, stance_legs=stance_legs, com_td_target=td_target)
+        foot_targets = np.empty((2, 3))
+        foot_targets[0], foot_targets[1] = first.foot, second.foot
+        phase = machine.phase
+        out = _new(TemplateOutput, (  # TemplateOutput(...), the fields in their order
+            phase, machine.next_leg if phase is _STANCE else -1, machine.t_stance,
+            machine.t_flight, f_com, f_leg, foot_targets, (first.leg, second.leg), foot_refs,
+            stance, (first, second), foot_vel, foot_acc, stance_legs, td_target))
         machine.advance()
         return out
 

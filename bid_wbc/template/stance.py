@@ -6,11 +6,16 @@ from typing import Callable, NamedTuple
 import numpy as np
 
 from ..config import TemplateParams
+from ..floats import floats
 from .flight import time_to_touchdown, touchdown_height
-from .horizontal import CmpNodes, focus_horizontal
+from .horizontal import CmpNodes, FocusMoments, focus_moments, focus_with
 from .polynomials import acceleration_row, position_row, position_rows, velocity_row
 from .reach import FootholdFn
-from .vertical import plan_vertical
+from .vertical import VerticalPlan, plan_vertical
+
+_new = tuple.__new__
+"""StancePlan(...) as _new(StancePlan, (...)): without the NamedTuple's Python-level __new__
+(plan_stance runs about twice a tick)."""
 
 TargetFn = Callable[[float, int], np.ndarray]
 """(absolute touch-down time [s], leg) -> desired CoM position (2,) [m] at that touch-down."""
@@ -69,11 +74,10 @@ class StancePlan(NamedTuple):
     def next_touchdown_state(self, gravity: float) -> tuple[np.ndarray, np.ndarray]:
         """CoM position and velocity at the next touch-down (ballistic flight (3), (4))."""
         tf = self.flight_time
-        pos = self.takeoff_pos + self.takeoff_vel * tf
-        pos[2] -= 0.5 * gravity * tf * tf
-        vel = self.takeoff_vel.copy()
-        vel[2] -= gravity * tf
-        return pos, vel
+        x, y, z = self.takeoff_pos.tolist()
+        xdot, ydot, zdot = self.takeoff_vel.tolist()
+        pos = np.array((x + xdot * tf, y + ydot * tf, z + zdot * tf - 0.5 * gravity * tf * tf))
+        return pos, np.array((xdot, ydot, zdot - gravity * tf))
 
     def com_acceleration(self, t_s: float) -> np.ndarray:
         """Planned CoM acceleration (3,) [m/s^2] at time in stance ``t_s`` (F_CoM,des / m, (28))."""
@@ -86,7 +90,10 @@ class StancePlan(NamedTuple):
         would leave a per-tick error that accumulates over the stance):
         (v(t1) - v(t0)) / dt with t1 = min(t0 + dt, T_s).
         """
-        return self.coeffs @ (velocity_row(t1) - velocity_row(t0)) / dt
+        # velocity_row(t1) - velocity_row(t0), entry by entry; np.dot: the BLAS product of @
+        rows = (0.0, 0.0, 2.0 * t1 - 2.0 * t0, 3.0 * t1 * t1 - 3.0 * t0 * t0,
+                4.0 * t1**3 - 4.0 * t0**3, 5.0 * t1**4 - 5.0 * t0**4)
+        return np.dot(self.coeffs, np.array(rows)) / dt
 
     def com_path(self, n: int) -> np.ndarray:
         """The planned stance CoM path sampled at n points, (n, 3) [m]."""
@@ -97,10 +104,69 @@ class StancePlan(NamedTuple):
         return self.coeffs @ position_row(t_s), self.coeffs @ velocity_row(t_s)
 
 
+class StanceVertical(NamedTuple):
+    """What a stance plan takes from its vertical touch-down state (z_TD, zdot_TD) alone: the
+    vertical plan (8)-(17), the touch-down height (7) and time T_f (5), (6) of the flight after
+    it, and the vertical part of the focusing (:class:`~bid_wbc.template.horizontal.FocusMoments`)."""
+
+    vertical: VerticalPlan
+    dz_touchdown: float
+    flight_time: float
+    focus: FocusMoments
+
+
+def stance_vertical(params: TemplateParams, nodes: CmpNodes, z_td: float, zdot_td: float,
+                    z_stance: float, z_next: float, z_apex: float) -> StanceVertical:
+    """The :class:`StanceVertical` of a stance from the touch-down height ``z_td`` [m] and
+    vertical velocity ``zdot_td`` [m/s], on the ground ``z_stance`` [m], with the next ground
+    ``z_next`` [m] and the apex height ``z_apex`` [m] (15) of the flight after it."""
+    g, T = params.gravity, params.stance_time
+    vertical = plan_vertical(z_td, zdot_td, T, z_apex, g)
+    dz_td = touchdown_height(vertical.z_takeoff, vertical.zdot_takeoff, z_next,
+                             params.touchdown_height, params.apex_td_min, g)  # (7)
+    flight_time = time_to_touchdown(vertical.z_takeoff, vertical.zdot_takeoff,
+                                    z_next + dz_td, g)  # (5), (6)
+    return StanceVertical(vertical, dz_td, flight_time,
+                          focus_moments(vertical.coeffs, flight_time, nodes, z_stance))
+
+
+class VerticalMemo:
+    """Kept :class:`StanceVertical` values on the flat floor for one ``params`` and ``nodes``.
+
+    A :class:`StanceVertical` is a pure function of (z_TD, zdot_TD) there, and the same vertical
+    touch-down state comes back to the bit many times in a run (the previews of the stance
+    ticks, flight ticks whose predicted touch-down rounds the same): in the paper's 12 s default
+    run 2,642 distinct ones among 22,525 planned stances.  A state is kept by its two floats (a
+    zero, whose sign the key does not hold, is never kept); at ``size`` states all are dropped.
+    """
+
+    def __init__(self, params: TemplateParams, nodes: CmpNodes, size: int = 1024):
+        self.params = params
+        self.nodes = nodes
+        self.size = size
+        self._kept: dict[tuple[float, float], StanceVertical] = {}
+
+    def get(self, z_td: float, zdot_td: float) -> StanceVertical:
+        """The :class:`StanceVertical` from (``z_td`` [m], ``zdot_td`` [m/s]) on the flat
+        floor ``template.z_floor`` (:func:`stance_vertical`); raises what it raises."""
+        key = (z_td, zdot_td)
+        kept = self._kept.get(key)
+        if kept is None:
+            p = self.params
+            kept = stance_vertical(p, self.nodes, z_td, zdot_td, p.z_floor, p.z_floor,
+                                   p.z_apex_des)
+            if z_td and zdot_td:
+                if len(self._kept) >= self.size:
+                    self._kept.clear()
+                self._kept[key] = kept
+        return kept
+
+
 def plan_stance(params: TemplateParams, nodes: CmpNodes, leg: int, t_start: float,
                 pos_td: np.ndarray, vel_td: np.ndarray, target_fn: TargetFn,
                 ground: StanceGround | None = None,
-                foothold: FootholdFn | None = None) -> StancePlan:
+                foothold: FootholdFn | None = None,
+                memo: VerticalMemo | None = None) -> StancePlan:
     """Plan the stance of ``leg`` that starts at ``t_start`` from the touch-down state.
 
     Vertical first (8)-(17), then the flight time T_f of the following flight from the take-off
@@ -112,36 +178,42 @@ def plan_stance(params: TemplateParams, nodes: CmpNodes, leg: int, t_start: floa
     chi_TD,2,des of (18) is chosen so that the mean CMP lands on the foothold.  The mean CMP is
     affine in chi_TD,2,des (p~_chi of (27) is linear in it, and so is (22)), with the same slope
     for x and y, so one probe plan gives the slope and a third plan the exact solution.
+
+    ``memo``: a :class:`VerticalMemo` of the same ``params`` and ``nodes`` (the flat floor), to
+    take the vertical part of the plan from; the plan is the same.
     """
-    g, T = params.gravity, params.stance_time
+    T = params.stance_time
     if ground is None:
         z_stance, z_next, z_apex = params.z_floor, params.z_floor, params.z_apex_des
     else:
         z_stance, z_next = ground.stance, ground.next
         z_apex = ground.apex + (params.apex_height if ground.apex_height is None
                                 else ground.apex_height)
-    vertical = plan_vertical(float(pos_td[2]), float(vel_td[2]), T, z_apex, g)
-    dz_td = touchdown_height(vertical.z_takeoff, vertical.zdot_takeoff, z_next,
-                             params.touchdown_height, params.apex_td_min, g)  # (7)
-    flight_time = time_to_touchdown(vertical.z_takeoff, vertical.zdot_takeoff,
-                                    z_next + dz_td, g)  # (5), (6)
+    x_td, y_td, z_td = floats(pos_td)
+    xdot_td, ydot_td, zdot_td = floats(vel_td)
+    if memo is not None and ground is None and memo.params is params and memo.nodes is nodes:
+        vertical, dz_td, flight_time, focus = memo.get(z_td, zdot_td)
+    else:
+        vertical, dz_td, flight_time, focus = stance_vertical(params, nodes, z_td, zdot_td,
+                                                              z_stance, z_next, z_apex)
     next_leg = 1 - leg
     target = target_fn(t_start + T + flight_time, next_leg)
-    (cx, cy), cmp_mean, cmp_rms = focus_horizontal(pos_td, vel_td, target, flight_time,
-                                                   vertical.coeffs, nodes, z_stance)
+    (cx, cy), cmp_mean, cmp_rms = focus_with(focus, x_td, y_td, xdot_td, ydot_td,
+                                             float(target[0]), float(target[1]))
     if foothold is not None:
         goal = np.array(foothold(np.array(cmp_mean)), dtype=float)
         miss = goal - np.array(cmp_mean)
         if miss @ miss > 1e-24:
             # d cmp_mean / d chi_TD,2,des, the same for x and y: probe with target + 1 m
-            _, probe, _ = focus_horizontal(pos_td, vel_td, np.asarray(target) + 1.0, flight_time,
-                                           vertical.coeffs, nodes, z_stance)
+            probe_target = np.asarray(target) + 1.0
+            _, probe, _ = focus_with(focus, x_td, y_td, xdot_td, ydot_td,
+                                     float(probe_target[0]), float(probe_target[1]))
             slope = probe[0] - cmp_mean[0]
             target = np.asarray(target) + miss / slope
-            (cx, cy), cmp_mean, cmp_rms = focus_horizontal(pos_td, vel_td, target, flight_time,
-                                                           vertical.coeffs, nodes, z_stance)
+            (cx, cy), cmp_mean, cmp_rms = focus_with(focus, x_td, y_td, xdot_td, ydot_td,
+                                                     float(target[0]), float(target[1]))
     coeffs = np.array((cx, cy, vertical.coeffs))
-    takeoff = coeffs @ nodes.end_rows  # (3, 2): position and velocity at t_s = T_s
+    takeoff = np.dot(coeffs, nodes.end_rows)  # (3, 2): position and velocity at t_s = T_s
     foot = np.array((cmp_mean[0], cmp_mean[1], z_stance))
-    return StancePlan(leg, t_start, T, coeffs, foot, tuple(cmp_rms), takeoff[:, 0],
-                      takeoff[:, 1], flight_time, dz_td, target, ground)
+    return _new(StancePlan, (leg, t_start, T, coeffs, foot, tuple(cmp_rms), takeoff[:, 0],
+                             takeoff[:, 1], flight_time, dz_td, target, ground))

@@ -90,9 +90,11 @@ class Joystick:
     def integrate(self, dt: float) -> None:
         """Advance the nominal path by ``dt`` [s] at the current commands (exact on the arc),
         then move shaped commands towards the typed ones by at most their rate times ``dt``."""
-        dx, dy = _arc_displacement(self.yaw, self.vel[0], self.vel[1], self.yaw_rate, dt)
-        self.pos[0] += dx
-        self.pos[1] += dy
+        vx, vy = self.vel.tolist()
+        dx, dy = _arc_displacement(self.yaw, vx, vy, self.yaw_rate, dt)
+        pos = self.pos
+        pos[0] += dx
+        pos[1] += dy
         self.yaw += self.yaw_rate * dt
         if self.max_accel is not None:
             step = self.target_vel - self.vel
@@ -112,11 +114,13 @@ class Joystick:
 
     def touchdown_target(self, horizon: float, leg: int, sway_offset: float) -> np.ndarray:
         """Desired CoM position (2,) [m] at a touch-down of ``leg`` ``horizon`` seconds ahead."""
-        dx, dy = _arc_displacement(self.yaw, self.vel[0], self.vel[1], self.yaw_rate, horizon)
-        yaw = self.yaw + self.yaw_rate * horizon
-        offset = sway_sign(leg) * sway_offset
-        return np.array([self.pos[0] + dx - math.sin(yaw) * offset,
-                         self.pos[1] + dy + math.cos(yaw) * offset])
+        vx, vy = self.vel.tolist()  # floats: faster than numpy's scalars, the same values
+        yaw0, yaw_rate = self.yaw, self.yaw_rate
+        dx, dy = _arc_displacement(yaw0, vx, vy, yaw_rate, horizon)
+        yaw = yaw0 + yaw_rate * horizon
+        offset = float(sway_offset) if leg == LEFT else -float(sway_offset)  # sway_sign * offset
+        x, y = self.pos.tolist()
+        return np.array((x + dx - math.sin(yaw) * offset, y + dy + math.cos(yaw) * offset))
 
     def follow(self, com_xy: np.ndarray, horizon: float, leg: int, sway_offset: float,
                max_error: float) -> None:

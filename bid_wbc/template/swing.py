@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..floats import floats
+
 
 def swing_position(lift_pos: np.ndarray, target: np.ndarray, t_lift: float, t_land: float,
                    t: float, lift_height: float) -> np.ndarray:
@@ -26,27 +28,34 @@ def swing_state(lift_pos: np.ndarray, target: np.ndarray, t_lift: float, t_land:
     spline of the module docstring and its analytic time derivatives for the current target
     and landing time (not differences of positions: the target moves at every replan).
     Before lift-off and after landing the foot rests (zero velocity and acceleration)."""
+    position, velocity, acceleration = swing_values(lift_pos, target, t_lift, t_land, t,
+                                                    lift_height)
+    if velocity is None:
+        return np.array(position), np.zeros(3), np.zeros(3)
+    return np.array(position), np.array(velocity), np.array(acceleration)
+
+
+def swing_values(lift_pos, target, t_lift: float, t_land: float, t: float,
+                 lift_height: float) -> tuple[tuple, tuple | None, tuple | None]:
+    """:func:`swing_state` as three tuples of floats (x, y, z), for a caller that writes them
+    into its own arrays; the velocity and acceleration are None (zero) when the foot rests."""
     duration = t_land - t_lift
     raw = 1.0 if duration <= 0.0 else (t - t_lift) / duration
     s = min(max(raw, 0.0), 1.0)
-    moving = 0.0 < raw < 1.0
-    x0, y0, z0 = float(lift_pos[0]), float(lift_pos[1]), float(lift_pos[2])
-    x1, y1, z1 = float(target[0]), float(target[1]), float(target[2])
+    x0, y0, z0 = floats(lift_pos)
+    x1, y1, z1 = floats(target)
     u = 1.0 - s
     blend = s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
     lift = 16.0 * lift_height * s * s * u * u
-    position = np.array((x0 + (x1 - x0) * blend, y0 + (y1 - y0) * blend,
-                         z0 + (z1 - z0) * blend + lift))
-    if not moving:
-        return position, np.zeros(3), np.zeros(3)
+    position = (x0 + (x1 - x0) * blend, y0 + (y1 - y0) * blend,
+                z0 + (z1 - z0) * blend + lift)
+    if not 0.0 < raw < 1.0:
+        return position, None, None
     rate = 1.0 / duration
     d_blend = 30.0 * s * s * u * u * rate
     dd_blend = 60.0 * s * u * (1.0 - 2.0 * s) * rate * rate
     d_lift = 32.0 * lift_height * s * u * (1.0 - 2.0 * s) * rate
     dd_lift = 32.0 * lift_height * (1.0 - 6.0 * s + 6.0 * s * s) * rate * rate
-    delta = np.array((x1 - x0, y1 - y0, z1 - z0))
-    velocity = delta * d_blend
-    velocity[2] += d_lift
-    acceleration = delta * dd_blend
-    acceleration[2] += dd_lift
-    return position, velocity, acceleration
+    dx, dy, dz = x1 - x0, y1 - y0, z1 - z0
+    return (position, (dx * d_blend, dy * d_blend, dz * d_blend + d_lift),
+            (dx * dd_blend, dy * dd_blend, dz * dd_blend + dd_lift))
