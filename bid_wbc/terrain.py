@@ -12,7 +12,10 @@ heights are world z [m], the path runs along +x:
   ``[terrain.random]`` (:func:`random_stones`); between them the ground is a void at
   ``gap_depth``.
 * ``boxes``: boxes ``[[terrain.box]]`` with ``centre = [x, y]``, ``size = [lx, ly]`` and the
-  ``height`` of their top, standing on the ``floor``.
+  ``height`` of their top, standing on the ``floor``.  A box with ``foothold = false`` is an
+  obstacle (a hurdle): it is ground for the plant and for the swing feet, which clear it, but
+  no foot lands on it or within ``margin`` of it, and the flight that crosses it has its apex
+  Delta z_apex,des above its top (:meth:`Terrain.obstacle_top`).
 
 ``margin`` [m] (default 0.05): a foothold keeps at least this distance from every edge where
 the ground height changes (:meth:`Terrain.foothold`).
@@ -31,6 +34,8 @@ KINDS = ("flat", "steps", "stones", "boxes")
 DEFAULT_MARGIN = 0.05
 MAX_ITEMS = 10_000
 """Most steps, stones or boxes of one terrain."""
+OBSTACLE_STEP = 0.02
+"""Spacing of the samples along a step's line that :meth:`Terrain.obstacle_top` checks [m]."""
 
 
 @dataclass(frozen=True)
@@ -42,6 +47,8 @@ class Patch:
     height: float
     radius: float | None = None
     half: tuple[float, float] | None = None
+    foothold: bool = True
+    """False: an obstacle, never a foothold (a box with ``foothold = false``)."""
 
     def signed_distance(self, x: float, y: float) -> float:
         """Distance [m] from (x, y) to the patch's edge, negative inside."""
@@ -65,6 +72,22 @@ class Patch:
             return cx + dx * r / d, cy + dy * r / d
         hx, hy = max(self.half[0] - margin, 0.0), max(self.half[1] - margin, 0.0)
         return cx + min(max(dx, -hx), hx), cy + min(max(dy, -hy), hy)
+
+    def off_obstacle(self, x: float, y: float, margin: float,
+                     ahead: tuple[float, float] | None) -> tuple[float, float]:
+        """A rectangle's point at least ``margin`` outside it: across the nearest side, or with
+        a travel direction ``ahead`` (dx, dy), along it across the side the travel leaves the
+        rectangle by (the foot goes over the obstacle, not back)."""
+        if ahead is None or (ahead[0] == 0.0 and ahead[1] == 0.0):
+            return self.nearest_outside(x, y, margin)
+        cx, cy = self.centre
+        ux, uy = ahead
+        hx, hy = self.half[0] + margin, self.half[1] + margin
+        # leave the rectangle grown by the margin along (ux, uy): the nearest exit of the slabs
+        exits = [t for t in ((cx + math.copysign(hx, ux) - x) / ux if ux else math.inf,
+                             (cy + math.copysign(hy, uy) - y) / uy if uy else math.inf) if t >= 0]
+        t = min(exits) if exits else 0.0
+        return x + ux * t, y + uy * t
 
     def nearest_outside(self, x: float, y: float, margin: float) -> tuple[float, float]:
         """The point at least ``margin`` outside the edge nearest to (x, y) (rectangles: across
@@ -140,6 +163,28 @@ class Terrain:
             z[here], done = patch.height, done | here
         return z
 
+    @property
+    def obstacles(self) -> tuple[Patch, ...]:
+        """The patches no foot may land on (boxes with ``foothold = false``)."""
+        return tuple(p for p in self.patches if not p.foothold)
+
+    def obstacle_top(self, start, end) -> float:
+        """The highest top [m] of an obstacle that the straight line from ``start`` to ``end``
+        ((x, y) [m]: one foothold and the next) passes over; -inf when it crosses none."""
+        top = -math.inf
+        obstacles = self.obstacles
+        if not obstacles:
+            return top
+        (x0, y0), (x1, y1) = (float(start[0]), float(start[1])), (float(end[0]), float(end[1]))
+        samples = max(2, int(math.hypot(x1 - x0, y1 - y0) / OBSTACLE_STEP) + 2)
+        for k in range(samples):
+            s = k / (samples - 1)
+            x, y = x0 + (x1 - x0) * s, y0 + (y1 - y0) * s
+            for patch in obstacles:
+                if patch.height > top and patch.signed_distance(x, y) <= 0.0:
+                    top = patch.height
+        return top
+
     def with_margin(self, margin: float) -> "Terrain":
         """This terrain with footholds ``margin`` [m] from its edges (the ground is the same)."""
         return Terrain(self.kind, self.floor, self.steps, self.patches, float(margin))
@@ -163,7 +208,8 @@ class Terrain:
         ``margin`` of a box's rim moves onto the box or off it, whichever is nearer.  In such a
         band ``ahead`` (a direction (dx, dy), the travel's) picks the side that lies ahead
         instead of the nearer one, and ``prefer`` [m] the side of that ground height (before
-        either).
+        either).  An obstacle: a point on it or within ``margin`` of it moves off it, across
+        its nearest side (with ``ahead``: along the travel, across the side it leaves by).
         """
         m = self.margin
         if self.kind == "steps":
@@ -185,6 +231,11 @@ class Terrain:
         elif self.kind == "boxes":
             for box in self.patches:
                 d = box.signed_distance(x, y)
+                if not box.foothold:
+                    if d < m:
+                        x, y = box.off_obstacle(x, y, m, ahead)
+                        break
+                    continue
                 if abs(d) < m:
                     inside = d < 0
                     if ahead is not None:  # the side ahead: into the box if the travel is
@@ -210,6 +261,8 @@ class Terrain:
                     item["radius"] = p.radius
                 else:
                     item["size"] = [2.0 * p.half[0], 2.0 * p.half[1]]
+                if not p.foothold:
+                    item["foothold"] = False
                 items.append(item)
             if self.kind == "stones":
                 table.update(gap_depth=self.floor, stone=items)
@@ -221,7 +274,7 @@ class Terrain:
         """This terrain raised by ``dz`` [m] everywhere (the plant's floor under a floor fault)."""
         return Terrain(self.kind, self.floor + dz,
                        tuple((x0, x1, h + dz) for x0, x1, h in self.steps),
-                       tuple(Patch(p.centre, p.height + dz, p.radius, p.half)
+                       tuple(Patch(p.centre, p.height + dz, p.radius, p.half, p.foothold)
                              for p in self.patches), self.margin)
 
 
@@ -271,7 +324,7 @@ def _patch(table, name: str, source, round_ok: bool) -> Patch:
         raise ConfigError(name, table, "a table with centre, height and "
                           + ("radius or size" if round_ok else "size"), source)
     check_keys(table, {"centre", "height", "radius", "size"} if round_ok
-               else {"centre", "height", "size"}, name, source)
+               else {"centre", "height", "size", "foothold"}, name, source)
     if "centre" not in table:
         raise ConfigError(f"{name}.centre", None, "required value is missing", source)
     centre = _pair(table["centre"], f"{name}.centre", source)
@@ -286,7 +339,11 @@ def _patch(table, name: str, source, round_ok: bool) -> Patch:
     if "size" not in table:
         raise ConfigError(f"{name}.size", None, "required value is missing", source)
     lx, ly = _pair(table["size"], f"{name}.size", source, positive=True)
-    return Patch(centre, height, half=(0.5 * lx, 0.5 * ly))
+    foothold = table.get("foothold", True)
+    if not isinstance(foothold, bool):
+        raise ConfigError(f"{name}.foothold", foothold,
+                          "true (a box to land on) or false (an obstacle)", source)
+    return Patch(centre, height, half=(0.5 * lx, 0.5 * ly), foothold=foothold)
 
 
 def _items(table, key: str, source) -> list:

@@ -266,7 +266,7 @@ def test_stance_on_level_ground_equals_the_flat_plan():
     params, nodes, pos, vel, target = _stance_inputs()
     flat = plan_stance(params, nodes, 0, 0.0, pos, vel, target)
     level = plan_stance(params, nodes, 0, 0.0, pos, vel, target, StanceGround(0.0, 0.0))
-    assert flat.ground is None and level.ground == (0.0, 0.0, None)
+    assert flat.ground is None and level.ground == (0.0, 0.0, None, -np.inf)
     for a, b in zip(flat[:-1], level[:-1]):
         assert np.array_equal(a, b)
 

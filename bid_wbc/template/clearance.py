@@ -54,4 +54,49 @@ def swing_lift(terrain, lift_pos: np.ndarray, target: np.ndarray, swing_height: 
     ground = ground_under_path(terrain, lift_pos, target, radius)
     base = lift_pos[2] + (target[2] - lift_pos[2]) * _BLEND
     need = float(np.max((ground - base - TOLERANCE) / _LIFT))
+    if terrain.obstacles:
+        need = max(need, obstacle_lift(terrain.obstacles, lift_pos, target, radius))
     return swing_height + max(need, 0.0)
+
+
+def inverse_blend(beta: float) -> float:
+    """The normalised swing time s in [0, 1] at which the blend b(s) (module docstring) is
+    ``beta`` in [0, 1] (bisection: b increases monotonically)."""
+    lo, hi = 0.0, 1.0
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        if mid ** 3 * (10.0 + mid * (-15.0 + 6.0 * mid)) < beta:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def obstacle_lift(obstacles, lift_pos: np.ndarray, target: np.ndarray, radius: float) -> float:
+    """The least h - swing_height [m] for which the sole (``radius`` [m]) is above the top of
+    every obstacle (rectangles, :attr:`~bid_wbc.terrain.Terrain.obstacles`) where its path
+    enters and leaves it: the samples of :func:`ground_under_path` may fall either side of a
+    face, and over a hurdle the lift is least at the faces (l(s) grows towards the middle of the
+    swing).  A face at the lift-off or the target itself (l = 0) asks nothing."""
+    x0, y0, z0 = (float(c) for c in lift_pos)
+    x1, y1, z1 = (float(c) for c in target)
+    need = 0.0
+    for patch in obstacles:
+        (cx, cy), (hx, hy) = patch.centre, patch.half
+        lo, hi = 0.0, 1.0  # the part of the straight line inside the grown rectangle (slabs)
+        for start, delta, centre, half in ((x0, x1 - x0, cx, hx + radius),
+                                           (y0, y1 - y0, cy, hy + radius)):
+            if delta == 0.0:
+                if abs(start - centre) > half:
+                    lo, hi = 1.0, 0.0
+                continue
+            a, b = (centre - half - start) / delta, (centre + half - start) / delta
+            lo, hi = max(lo, min(a, b)), min(hi, max(a, b))
+        if lo > hi:
+            continue
+        for beta in (lo, hi):
+            s = inverse_blend(beta)
+            lift = 16.0 * s * s * (1.0 - s) * (1.0 - s)
+            if lift > 1e-6:
+                need = max(need, (patch.height - (z0 + (z1 - z0) * beta)) / lift)
+    return need

@@ -11,7 +11,11 @@ terrain (a :class:`bid_wbc.terrain.Terrain`) the planner asks this module instea
   touch-down (18) plus half a stance of its take-off velocity: where the next mean CMP lies);
   the touch-down height Delta z_TD of (7) and the flight time (5), (6) are measured from it;
 * the apex (15) of the flight is Delta z_apex,des above max(z_g, z_g,2): running down keeps the
-  stance's apex, a step up (a box) raises it by the step;
+  stance's apex, a step up (a box) raises it by the step; a flight whose feet pass over an
+  obstacle (the line from the stance's foothold to the next one crosses it,
+  :meth:`~bid_wbc.terrain.Terrain.obstacle_top`) has its apex Delta z_apex,des above the
+  obstacle's top when that is higher, so that legs of the touch-down length Delta z_TD,des
+  clear it by Delta z_apex,des - Delta z_TD,des at the apex;
 * each foot target moves to the nearest foothold (:meth:`Terrain.foothold`), and chi_TD,2,des of
   (18) is then chosen so that the stance's mean CMP (22) lands on it (:func:`plan_stance`).
 
@@ -22,6 +26,8 @@ under the foot target), so :func:`plan_on_terrain` iterates the plan to a fixed 
 when the grounds repeat, at most :data:`MAX_ITERATIONS` plans).
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -73,11 +79,12 @@ def plan_on_terrain(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, 
         def foothold(cmp):
             return terrain.foothold(float(cmp[0]), float(cmp[1]), side, forward)[:2]
     z_next = z_stance if z_next is None else z_next
+    over = -math.inf  # the top of an obstacle the following flight crosses
     plan = None
     for _ in range(MAX_ITERATIONS):
         try:
             plan = plan_stance(params, nodes, leg, t_start, pos_td, vel_td, target_fn,
-                               StanceGround(z_stance, z_next), foothold)
+                               StanceGround(z_stance, z_next, None, over), foothold)
         except NoPlanError:
             if plan is None:
                 raise
@@ -87,8 +94,10 @@ def plan_on_terrain(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, 
             break
         new_stance = z_stance if foot is not None else \
             terrain.height(float(plan.foot[0]), float(plan.foot[1]))
-        new_next = terrain.foothold(*next_foot_estimate(plan), ahead=forward)[2]
-        if new_stance == z_stance and new_next == z_next:
+        next_foot = terrain.foothold(*next_foot_estimate(plan), ahead=forward)
+        new_next = next_foot[2]
+        new_over = terrain.obstacle_top(plan.foot[:2], next_foot[:2])
+        if new_stance == z_stance and new_next == z_next and new_over == over:
             break
-        z_stance, z_next = new_stance, new_next
+        z_stance, z_next, over = new_stance, new_next, new_over
     return plan

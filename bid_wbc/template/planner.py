@@ -155,12 +155,16 @@ class BidPlanner:
         """Lift of the swing spline [m]: ``swing_height`` for a foot that lifted off the floor
         (within 1 cm of it), none for a foot that starts in the air (a multibody robot dropped
         from its apex).  On terrain the foot lifted off the ground and clears the height
-        difference to its target as well: ``swing_height + |z_target - z_lift|``; a sole clears
-        the ground under its path (:func:`swing_lift`)."""
+        difference to its target as well: ``swing_height + |z_target - z_lift|``; a sole, and on
+        terrain with obstacles the massless foot, clears the ground under its path
+        (:func:`swing_lift`)."""
         if self.sole is not None:
             return swing_lift(self.terrain, self.lift_pos[leg], target, self.params.swing_height,
                               self.sole.radius)
         if self.terrain is not None:
+            if self.terrain.obstacles:  # the massless foot clears what lies under its path
+                return swing_lift(self.terrain, self.lift_pos[leg], target,
+                                  self.params.swing_height, 0.0)
             return self.params.swing_height + abs(float(target[2]) - self.lift_pos[leg, 2])
         on_floor = self.lift_pos[leg, 2] <= self.params.z_floor + 0.01
         return self.params.swing_height if on_floor else 0.0

@@ -1,6 +1,7 @@
 """One planned stance: vertical (8)-(17), the flight after it (5)-(7), horizontal (18)-(27)."""
 from __future__ import annotations
 
+import math
 from typing import Callable, NamedTuple
 
 import numpy as np
@@ -25,17 +26,18 @@ class StanceGround(NamedTuple):
     """Ground heights [m] for one stance on terrain: ``stance``, under its foot (the plane of the
     CMP (21) and the foot's z), and ``next``, under the next foot target (the touch-down height
     (7) of the following flight is measured from it).  The apex (15) of the following flight is
-    ``apex_height`` (default Delta z_apex,des) above the higher of the two (:attr:`apex`): a
-    step up raises it."""
+    ``apex_height`` (default Delta z_apex,des) above the highest of the two and of ``over``, the
+    top of an obstacle the flight crosses (:attr:`apex`): a step up or a hurdle raises it."""
 
     stance: float
     next: float
     apex_height: float | None = None
+    over: float = -math.inf
 
     @property
     def apex(self) -> float:
         """The ground the apex height Delta z_apex,des is measured from [m]."""
-        return max(self.stance, self.next)
+        return max(self.stance, self.next, self.over)
 
 
 class StancePlan(NamedTuple):
