@@ -9,7 +9,8 @@ heights are world z [m], the path runs along +x:
   ground is ``height`` for x_start <= x < x_end and ``floor`` elsewhere (stairs, a curb).
 * ``stones``: stepping stones ``[[terrain.stone]]`` with ``centre = [x, y]``, ``height`` and
   either ``radius`` (a disc) or ``size = [lx, ly]`` (a rectangle), or a seeded random row
-  ``[terrain.random]`` (:func:`random_stones`); between them the ground is a void at
+  ``[terrain.random]`` (:func:`random_stones`: discs or rectangles, centre ``spacing`` or edge
+  to edge ``gap``); between them the ground is a void at
   ``gap_depth``.
 * ``boxes``: boxes ``[[terrain.box]]`` with ``centre = [x, y]``, ``size = [lx, ly]`` and the
   ``height`` of their top, standing on the ``floor``.  A box with ``foothold = false`` is an
@@ -295,19 +296,29 @@ def flat(z_floor: float = 0.0) -> Terrain:
     return Terrain("flat", float(z_floor))
 
 
-def random_stones(count: int = 30, seed: int = 0, radius: float = 0.1,
+def random_stones(count: int = 30, seed: int = 0, radius: float | None = 0.1,
                   spacing: tuple[float, float] = (0.5, 0.9), lateral: float = 0.15,
-                  height: float = 0.1, start: float = 0.0) -> tuple[Patch, ...]:
-    """A seeded row of ``count`` round stones along +x: the first at x = ``start`` on the path,
-    then each ``spacing`` (uniform in [lo, hi]) further, offset sideways uniformly within
-    +-``lateral`` and with heights uniform within +-``height`` [m]
-    (``numpy.random.default_rng(seed)``)."""
+                  height: float = 0.1, start: float = 0.0,
+                  size: tuple[float, float] | None = None,
+                  gap: tuple[float, float] | None = None) -> tuple[Patch, ...]:
+    """A seeded row of ``count`` stones along +x: the first at x = ``start`` on the path, then
+    each ``spacing`` (centre to centre, uniform in [lo, hi]) further, or with ``gap`` each
+    separated from the one before by a gap (edge to edge along x, uniform in [lo, hi]); offset
+    sideways uniformly within +-``lateral`` and with heights uniform within +-``height`` [m]
+    (``numpy.random.default_rng(seed)``).  The stones are discs of ``radius`` [m], or with
+    ``size = (lx, ly)`` [m] rectangles (lx along the path)."""
     rng = np.random.default_rng(seed)
-    gaps = rng.uniform(spacing[0], spacing[1], count - 1)
-    xs = start + np.concatenate(([0.0], np.cumsum(gaps)))
+    steps = rng.uniform(*(spacing if gap is None else gap), count - 1)
+    if gap is not None:  # edge to edge: add the stones' extent along x
+        steps = steps + (2.0 * radius if size is None else size[0])
+    xs = start + np.concatenate(([0.0], np.cumsum(steps)))
     ys = rng.uniform(-lateral, lateral, count)
     zs = rng.uniform(-height, height, count)
     ys[0] = zs[0] = 0.0  # the run starts on a stone at floor level
+    if size is not None:
+        half = (0.5 * size[0], 0.5 * size[1])
+        return tuple(Patch((float(x), float(y)), float(z), half=half)
+                     for x, y, z in zip(xs, ys, zs))
     return tuple(Patch((float(x), float(y)), float(z), radius=radius)
                  for x, y, z in zip(xs, ys, zs))
 
@@ -401,8 +412,12 @@ def terrain_from_table(table: dict, source: str | None = None,
             gen = table["random"]
             if not isinstance(gen, dict):
                 raise ConfigError("terrain.random", gen, "must be a table", source)
-            check_keys(gen, {"count", "seed", "radius", "spacing", "lateral", "height", "start"},
-                       "terrain.random", source)
+            check_keys(gen, {"count", "seed", "radius", "size", "spacing", "gap", "lateral",
+                             "height", "start"}, "terrain.random", source)
+            for one, other in (("radius", "size"), ("spacing", "gap")):
+                if one in gen and other in gen:
+                    raise ConfigError(f"terrain.random.{other}", gen[other],
+                                      f"give {one} or {other}, not both", source)
             for key in ("count", "seed"):
                 value = gen.get(key, 30 if key == "count" else 0)
                 if isinstance(value, bool) or not isinstance(value, int) \
@@ -415,13 +430,21 @@ def terrain_from_table(table: dict, source: str | None = None,
             if spacing[1] < spacing[0]:
                 raise ConfigError("terrain.random.spacing", list(spacing), "[min, max], min <= max",
                                   source)
+            edge_gap = None
+            if "gap" in gen:
+                edge_gap = _pair(gen["gap"], "terrain.random.gap", source)
+                if not 0.0 <= edge_gap[0] <= edge_gap[1]:
+                    raise ConfigError("terrain.random.gap", list(edge_gap),
+                                      "[min, max] with 0 <= min <= max [m]", source)
+            size = _pair(gen["size"], "terrain.random.size", source, positive=True) \
+                if "size" in gen else None
             stones.extend(random_stones(
                 gen.get("count", 30), gen.get("seed", 0),
                 number(gen, "radius", "terrain.random", source, default=0.1, minimum=0.0,
                        strict_min=True), spacing,
                 number(gen, "lateral", "terrain.random", source, default=0.15, minimum=0.0),
                 number(gen, "height", "terrain.random", source, default=0.1, minimum=0.0),
-                number(gen, "start", "terrain.random", source, default=0.0)))
+                number(gen, "start", "terrain.random", source, default=0.0), size, edge_gap))
         if not stones:
             raise ConfigError("terrain.stone", [], "at least one stone ([[terrain.stone]] or "
                               "[terrain.random])", source)

@@ -250,6 +250,8 @@ NOT_RUN = {  # lines of the README and docs/*.md that claim no result, name a co
         FALLS + ": terrain.md, biped3d on terrain: the landing on the box"),
     "bid-wbc run --robot biped3d --scenario hurdles --out /tmp/hurdles": (
         FALLS + ": terrain.md, biped3d on terrain: before the second hurdle"),
+    "bid-wbc run --robot biped3d --scenario stepping_stones_sole --out /tmp/stones": (
+        FALLS + ": terrain.md, biped3d on terrain: on its second stance"),
     "bid-wbc bench": "performance.md names the command of its table (as 'bench --json' below)",
     "bid-wbc bench --json": (
         "performance.md names the measurement behind its table (45 s of both cores); the "

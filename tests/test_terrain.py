@@ -107,6 +107,35 @@ def test_stepping_stones_every_foot_on_its_stone():
     assert result.summary["max_leg_length"] < 1.3
 
 
+def test_stepping_stones_sized_for_a_sole():
+    """examples/scenarios/stepping_stones_sole.toml: 40 seeded 0.30 x 0.20 m rectangles after a
+    start platform, 0.10-0.25 m apart edge to edge (measured here from the centres and sizes).
+    The point mass runs it from standing: every stance foot at least the margin inside the stone
+    under it, the stones taken in order, the last one reached.  (biped3d falls at 1.47 s,
+    docs/terrain.md.)"""
+    scenario = load_scenario("stepping_stones_sole")
+    platform, *stones = scenario.terrain.patches
+    assert platform.half == (0.4, 0.3) and len(stones) == 40
+    assert all(stone.half == (0.15, 0.1) for stone in stones)
+    xs = np.array([stone.centre[0] for stone in stones])
+    edge_gaps = np.diff(xs) - 0.30
+    assert edge_gaps.min() >= 0.10 - 1e-12 and edge_gaps.max() <= 0.25 + 1e-12
+    assert edge_gaps.max() > 0.22 and edge_gaps.min() < 0.13  # the range is used
+    assert max(abs(stone.centre[1]) for stone in stones) <= 0.15
+    assert max(abs(stone.height) for stone in stones) <= 0.1
+    result = simulate("paper", scenario, OPTIONS)
+    assert result.summary["status"] == "ok", result.summary["reason"]
+    visited = []
+    for foot in stance_feet(result.log):
+        inside = [min(s.half[0] - abs(foot[0] - s.centre[0]), s.half[1] - abs(foot[1] - s.centre[1]))
+                  for s in [platform, *stones]]
+        i = int(np.argmax(inside))
+        assert inside[i] >= scenario.terrain.margin - 1e-9, (foot, i, inside[i])
+        assert foot[2] == pytest.approx([platform, *stones][i].height, abs=1e-9)
+        visited.append(i)
+    assert visited == sorted(visited) and sorted(set(visited)) == list(range(41))  # each, in order
+
+
 def test_stepping_stones_too_fast_falls_with_a_reason():
     """At 1.4 m/s a 0.5 m gap needs a flight shorter than Delta_apex,TD,min allows: the run
     loses the stones and ends with a reason instead of running away."""
@@ -199,6 +228,11 @@ def test_floor_fault_with_other_faults():
     ({"kind": "stones", "random": {"count": 1}}, "terrain.random.count"),
     ({"kind": "stones", "random": {"spacing": [0.9, 0.5]}}, "terrain.random.spacing"),
     ({"kind": "stones", "random": {"colour": 1}}, "terrain.random.colour"),
+    ({"kind": "stones", "random": {"radius": 0.1, "size": [0.3, 0.2]}}, "terrain.random.size"),
+    ({"kind": "stones", "random": {"spacing": [0.5, 0.9], "gap": [0.1, 0.2]}},
+     "terrain.random.gap"),
+    ({"kind": "stones", "random": {"gap": [-0.1, 0.2]}}, "terrain.random.gap"),
+    ({"kind": "stones", "random": {"size": [0.3, 0.0]}}, "terrain.random.size"),
     ({"kind": "boxes"}, "terrain.box"),
     ({"kind": "boxes", "box": [{"centre": [0, 0], "height": 0.3}]}, "terrain.box[0].size"),
     ({"kind": "boxes", "box": [{"centre": [0, 0], "height": 0.3, "size": [1, 0]}]},
