@@ -190,3 +190,53 @@ def test_joystick_extrapolation_follows_the_integrated_arc():
     # sway: left touch-down offset to the heading's left
     target = Joystick(pos=[0, 0], yaw=0.5).touchdown_target(0.0, 0, 0.06)
     np.testing.assert_allclose(target, 0.06 * np.array([-math.sin(0.5), math.cos(0.5)]))
+
+
+def test_the_point_mass_loops_shortcuts_keep_the_plain_numbers():
+    """The point-mass loop's shortcuts keep the numbers of the plain computation: a
+    stance planned with the flat floor's kept vertical parts (:class:`VerticalMemo`, asked twice
+    so that the second answer comes from the memo) equals the one planned without, field by
+    field; the tick-mean acceleration equals the plan's velocity rows differenced; the swing's
+    float path equals :func:`swing_state`."""
+    from bid_wbc.config import load_controller
+    from bid_wbc.template.stance import VerticalMemo, plan_stance
+    from bid_wbc.template.swing import swing_values
+
+    def spline(lift, land, t, t_lift=0.1, t_land=0.4, height=0.15):
+        s = min(max((t - t_lift) / (t_land - t_lift), 0.0), 1.0)  # resting outside the swing
+        blend = s**3 * (10 - 15 * s + 6 * s**2)
+        return lift + (land - lift) * blend + np.array([0, 0, height * 16 * s**2 * (1 - s)**2])
+
+    params = load_controller("paper").template
+    nodes = CmpNodes(params.stance_time, params.cmp_nodes)
+    memo = VerticalMemo(params, nodes)
+    rng = np.random.default_rng(5)
+
+    def target(t_td, leg):
+        return np.array([0.3 + 1.7 * t_td, 0.06 if leg == 0 else -0.06])
+
+    for _ in range(40):
+        pos = np.array([rng.uniform(-1, 1), rng.uniform(-0.2, 0.2), rng.uniform(0.98, 1.02)])
+        vel = np.array([rng.uniform(-3, 3), rng.uniform(-0.5, 0.5), rng.uniform(-1.6, -1.2)])
+        plain = plan_stance(params, nodes, 0, 0.25, pos, vel, target)
+        for _ in range(2):
+            kept = plan_stance(params, nodes, 0, 0.25, pos, vel, target, memo=memo)
+            for a, b in zip(plain, kept):
+                assert np.asarray(a).tobytes() == np.asarray(b).tobytes()
+        for t0 in (0.0, 0.0371, params.stance_time - 1e-3):
+            t1 = min(t0 + 1e-3, params.stance_time)
+            direct = plain.coeffs @ (velocity_row(t1) - velocity_row(t0)) / 1e-3
+            assert plain.mean_com_acceleration(t0, t1, 1e-3).tobytes() == direct.tobytes()
+        lift, land = plain.foot + np.array([-0.5, 0.1, 0.0]), plain.foot
+        for t in (0.1, 0.2, 0.3, 0.45):
+            p, v, a = swing_values(lift, land, 0.1, 0.4, t, 0.15)
+            assert np.allclose(p, spline(lift, land, t), atol=1e-12)
+            if v is None:  # resting before lift-off and after landing
+                assert t <= 0.1 or t >= 0.4
+                continue
+            h = 1e-5  # central differences of the independent spline
+            assert np.allclose(v, (spline(lift, land, t + h) - spline(lift, land, t - h)) / (2 * h),
+                               atol=1e-6)
+            assert np.allclose(a, (spline(lift, land, t + h) - 2 * spline(lift, land, t)
+                                   + spline(lift, land, t - h)) / h**2, atol=2e-3)
+    assert 0 < len(memo._kept) <= 40
