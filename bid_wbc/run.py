@@ -6,9 +6,11 @@
 """
 from __future__ import annotations
 
+import functools
 import json
 import math
 from dataclasses import asdict, dataclass, field, replace
+from importlib import metadata
 from pathlib import Path
 from typing import Callable, NamedTuple
 
@@ -269,6 +271,23 @@ def simulate(controller: ControllerConfig | str = "paper", scenario: Scenario | 
                      end.error)
 
 
+VERSIONED = ("bid-wbc", "numpy", "pin", "proxsuite", "mujoco", "drake")
+"""The distributions whose versions a run's numbers depend on (summary.json's ``versions``)."""
+
+
+@functools.cache
+def software_versions() -> dict[str, str | None]:
+    """The installed version of each of :data:`VERSIONED` (None: not installed): a log is the
+    same to the bit for the same inputs and these versions (docs/contract.md)."""
+    versions: dict[str, str | None] = {}
+    for name in VERSIONED:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = None
+    return versions
+
+
 def _summary(log: dict, end: RunEnd, controller, scenario, options, faults) -> dict:
     ticks, dt = len(log["t"]), scenario.dt
     speed = np.linalg.norm(log["com_vel"][:, :2], axis=1)
@@ -290,6 +309,7 @@ def _summary(log: dict, end: RunEnd, controller, scenario, options, faults) -> d
         "scenario": scenario.name,
         "options": asdict(options),
         "faults": asdict(faults),
+        "versions": dict(software_versions()),
     }
 
 

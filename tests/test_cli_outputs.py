@@ -18,7 +18,7 @@ DOCUMENTED = {  # docs/log.md: key -> per-row shape
 }
 SUMMARY_KEYS = {"status", "reason", "duration", "ticks", "dt", "mean_speed", "steps", "distance",
                 "max_leg_force", "max_leg_length", "controller", "scenario", "options",
-                "wall_time_s", "qp_fallbacks"}
+                "wall_time_s", "qp_fallbacks", "versions"}
 
 
 def test_run_out_writes_the_documented_log_and_summary(tmp_path):
@@ -41,6 +41,17 @@ def test_run_out_writes_the_documented_log_and_summary(tmp_path):
     assert summary["status"] == "ok" and summary["ticks"] == 1500 and summary["duration"] == 3.0
     speed = np.linalg.norm(log["com_vel"][:, :2], axis=1).mean()
     assert abs(summary["mean_speed"] - speed) < 1e-12
+    import mujoco
+    import pinocchio
+    import proxsuite
+
+    import bid_wbc
+    # the versions the libraries themselves report
+    assert summary["versions"]["numpy"] == np.__version__
+    assert summary["versions"]["mujoco"] == mujoco.__version__
+    assert summary["versions"]["pin"] == pinocchio.__version__
+    assert summary["versions"]["proxsuite"] == proxsuite.__version__
+    assert summary["versions"]["bid-wbc"] == bid_wbc.__version__
 
 
 def test_html_from_run_and_from_a_saved_log(tmp_path, capsys):
