@@ -17,6 +17,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 import pinocchio as pin
 
+from .floats import new_named_tuple as _new
 from .sim.faults import MeasurementError
 from .sim.plant import Measurement
 
@@ -47,7 +48,6 @@ class RobotState(NamedTuple):
     true_feet: np.ndarray | None
 
 
-_new = tuple.__new__
 
 
 class Estimator(Protocol):

@@ -15,6 +15,11 @@ import numpy as np
 _FLOAT64 = np.dtype(np.float64)
 
 
+new_named_tuple = tuple.__new__
+"""``new_named_tuple(Cls, (field, ...))``: the NamedTuple ``Cls(field, ...)`` built from all its
+fields in order without its Python-level ``__new__`` (the loop's per-tick records)."""
+
+
 def floats(vector) -> list[float]:
     """The entries of a small vector (a float64 array, or any sequence of numbers) as a list of
     Python floats."""

@@ -20,6 +20,7 @@ from typing import Mapping, NamedTuple, Protocol
 import numpy as np
 
 from .estimation import RobotState
+from .floats import new_named_tuple as _new
 
 
 class TemplateCommand(NamedTuple):
@@ -77,8 +78,6 @@ class Template(Protocol):
         """The planned CoM path of this tick, (5 * points_per_segment, 3) [m], for drawing."""
 
 
-_new = tuple.__new__
-"""_new(TemplateCommand, (...)): without the NamedTuple's Python-level __new__ (once a tick)."""
 
 
 def _command(out, joystick, ahead: float) -> TemplateCommand:

@@ -122,6 +122,7 @@ class Terrain:
     patches: tuple[Patch, ...] = ()
     margin: float = DEFAULT_MARGIN
     _edges: np.ndarray = field(default=None, repr=False, compare=False)  # type: ignore[assignment]
+    _obstacles: tuple = field(default=(), repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -129,6 +130,7 @@ class Terrain:
         if self.steps:
             edges = sorted({x for x0, x1, _ in self.steps for x in (x0, x1)})
             object.__setattr__(self, "_edges", np.array(edges))
+        object.__setattr__(self, "_obstacles", tuple(p for p in self.patches if not p.foothold))
 
     @property
     def is_flat(self) -> bool:
@@ -167,7 +169,7 @@ class Terrain:
     @property
     def obstacles(self) -> tuple[Patch, ...]:
         """The patches no foot may land on (boxes with ``foothold = false``)."""
-        return tuple(p for p in self.patches if not p.foothold)
+        return self._obstacles
 
     def obstacle_top(self, start, end) -> float:
         """The highest top [m] of an obstacle that the straight line from ``start`` to ``end``

@@ -15,6 +15,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from .estimation import RobotState
+from .floats import new_named_tuple as _new
 from .sim.point_mass import PointMassCommand
 from .templates import TemplateCommand
 from .tracking import active_bits
@@ -53,8 +54,6 @@ class Tracker(Protocol):
 
 
 _EMPTY = np.zeros(0)
-_new = tuple.__new__
-"""_new(TrackerOutput, (...)): without the NamedTuple's Python-level __new__ (once a tick)."""
 
 
 class PointMassTracker:

@@ -18,11 +18,10 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import ConfigError
-from ..floats import floats
+from ..floats import floats, new_named_tuple as _new
 from .plant import Measurement
 
 
-_new = tuple.__new__
 
 
 class PointMassCommand(NamedTuple):

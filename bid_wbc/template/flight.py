@@ -6,10 +6,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..floats import floats
+from ..floats import floats, new_named_tuple as _new
 
 
-_new = tuple.__new__  # _new(Cls, (...)): a NamedTuple without its Python-level __new__
 
 
 class FlightPrediction(NamedTuple):

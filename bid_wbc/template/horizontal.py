@@ -79,21 +79,12 @@ def focus_horizontal(pos_td, vel_td, target_td2, flight_time: float, z_coeffs,
     ``target_td2``: desired CoM position (2,) at the next touch-down [m];
     ``flight_time``: T_f of the flight after this stance [s]; ``z_coeffs``: the six coefficients
     of the vertical plan.  Returns the coefficient rows of x and y, the mean CMP and its RMS
-    deviation, as plain floats (:func:`focus_xy` on the floats of the arguments).
+    deviation, as plain floats (:func:`focus_with` the :func:`focus_moments` of the vertical
+    plan).
     """
-    return focus_xy(float(pos_td[0]), float(pos_td[1]), float(vel_td[0]), float(vel_td[1]),
-                    float(target_td2[0]), float(target_td2[1]), flight_time, z_coeffs, nodes,
-                    z_floor)
-
-
-def focus_xy(x_td: float, y_td: float, xdot_td: float, ydot_td: float, x_target: float,
-             y_target: float, flight_time: float, z_coeffs, nodes: CmpNodes,
-             z_floor: float) -> tuple[list, list, list]:
-    """:func:`focus_horizontal` on plain floats: the touch-down state (``x_td``, ``y_td`` [m],
-    ``xdot_td``, ``ydot_td`` [m/s]) and the next touch-down target (``x_target``, ``y_target``
-    [m]) of (18); :func:`focus_with` the :func:`focus_moments` of the vertical plan."""
-    return focus_with(focus_moments(z_coeffs, flight_time, nodes, z_floor), x_td, y_td,
-                      xdot_td, ydot_td, x_target, y_target)
+    return focus_with(focus_moments(z_coeffs, flight_time, nodes, z_floor),
+                      float(pos_td[0]), float(pos_td[1]), float(vel_td[0]), float(vel_td[1]),
+                      float(target_td2[0]), float(target_td2[1]))
 
 
 class FocusMoments(NamedTuple):

@@ -29,6 +29,7 @@ import numpy as np
 
 from ..config import TemplateParams
 from ..errors import ConfigError, NoPlanError
+from ..floats import new_named_tuple as _new
 from .clearance import swing_lift
 from .flight import predict_touchdown, touchdown_height
 from .ground import plan_on_terrain
@@ -44,7 +45,6 @@ from .swing import swing_state, swing_values
 
 
 _FLIGHT, _STANCE = Phase.FLIGHT, Phase.STANCE
-_new = tuple.__new__  # _new(TemplateOutput, (...)): without the NamedTuple's Python-level __new__
 _KEPT_PLANS = 8
 """Most stance plans :meth:`BidPlanner._plan_flat` keeps (the previews of one stance tick are
 two)."""

@@ -7,16 +7,13 @@ from typing import Callable, NamedTuple
 import numpy as np
 
 from ..config import TemplateParams
-from ..floats import floats
+from ..floats import floats, new_named_tuple as _new
 from .flight import time_to_touchdown, touchdown_height
 from .horizontal import CmpNodes, FocusMoments, focus_moments, focus_with
 from .polynomials import acceleration_row, position_row, position_rows, velocity_row
 from .reach import FootholdFn
 from .vertical import VerticalPlan, plan_vertical
 
-_new = tuple.__new__
-"""StancePlan(...) as _new(StancePlan, (...)): without the NamedTuple's Python-level __new__
-(plan_stance runs about twice a tick)."""
 
 TargetFn = Callable[[float, int], np.ndarray]
 """(absolute touch-down time [s], leg) -> desired CoM position (2,) [m] at that touch-down."""
