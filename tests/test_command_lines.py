@@ -245,13 +245,13 @@ NOT_RUN = {  # lines of the README and docs/*.md that claim no result, name a co
         FALLS + ": robots.md, the default scenario's 150 N push; "
         "tests/test_multibody_running.py runs its joystick without the push"),
     "bid-wbc run --robot biped3d --scenario stairs_up_down --out /tmp/stairs": (
-        FALLS + ": terrain.md, biped3d on terrain: the roll momentum on the climb"),
+        FALLS + ": terrain.md, biped3d on terrain: a foot on the next tread on the climb"),
     "bid-wbc run --robot biped3d --scenario box_jump --out /tmp/box": (
-        FALLS + ": terrain.md, biped3d on terrain: the landing on the box"),
+        FALLS + ": terrain.md, biped3d on terrain: off the box"),
     "bid-wbc run --robot biped3d --scenario hurdles --out /tmp/hurdles": (
-        FALLS + ": terrain.md, biped3d on terrain: before the second hurdle"),
+        FALLS + ": terrain.md, biped3d on terrain: after the second hurdle"),
     "bid-wbc run --robot biped3d --scenario stepping_stones_sole --out /tmp/stones": (
-        FALLS + ": terrain.md, biped3d on terrain: on its second stance"),
+        FALLS + ": terrain.md, biped3d on terrain: on its third stance"),
     "bid-wbc bench": "performance.md names the command of its table (as 'bench --json' below)",
     "bid-wbc bench --json": (
         "performance.md names the measurement behind its table (45 s of both cores); the "

@@ -157,7 +157,9 @@ def test_the_shipped_controller_is_biped3d_with_raiberts_gains():
             controller.raibert.placement_gain) == (point_mass.raibert.leg_length,
                                                    point_mass.raibert.leg_stiffness,
                                                    point_mass.raibert.placement_gain)
-    for name in ("mass", "apex_height", "stance_time", "sway_offset", "swing_height",
+    # sway_offset is each template's own: BID plans none (docs/robots.md); Raibert's placement
+    # keeps the feet 0.03 m out (with none, its 2 m/s stances ended at their peak force)
+    for name in ("mass", "apex_height", "stance_time", "swing_height",
                  "min_flight_time", "command_accel", "command_yaw_accel",
                  "command_time_constant"):
         assert getattr(controller.template, name) == getattr(bid.template, name), name

@@ -94,14 +94,29 @@ def test_pushes_are_rejected(speed, force, duration):
     mb.assert_no_fallback_and_torques_within_limits(log, "biped3d")
 
 
-def test_a_40_Ns_backward_push_at_2_m_s():
-    """200 N backwards for 0.2 s (40 N s, 0.8 m/s) at 2 m/s: no fall; the touch-down errors
-    are back under 5 cm within 3 s."""
+# 200 N for 0.2 s (40 N s: 0.8 m/s on the 50 kg robot) from the acceptance list
+PUSHES_40_NS = [(0.0, 200.0, 0.0), (0.0, -200.0, 0.0), (200.0, 0.0, 0.0), (-200.0, 0.0, 0.0)]
+
+
+@pytest.mark.parametrize("force", PUSHES_40_NS, ids=["left", "right", "forward", "backward"])
+def test_40_Ns_pushes_at_2_m_s(force):
+    """``bid-wbc run --robot biped3d --speed 2,0 --duration 12 --push F@6:6.2``: 40 N s to
+    either side, forwards and backwards: no fall; the touch-down errors are back under 5 cm
+    within 3 s."""
     start, end = 6.0, 6.2
-    log = run(2.0, 12.0, push=((-200.0, 0.0, 0.0), start, end))
+    log = run(2.0, 12.0, push=(force, start, end))
     times, com_error, _ = mb.touchdown_errors(log)
     recovered = times > end + 3.0
     assert recovered.any() and np.all(com_error[recovered] < 0.05)
+    mb.assert_no_fallback_and_torques_within_limits(log, "biped3d")
+
+
+@pytest.mark.parametrize("force", PUSHES_40_NS[:2], ids=["left", "right"])
+def test_40_Ns_lateral_pushes_at_3_5_m_s_are_survived(force):
+    """``bid-wbc run --robot biped3d --speed 3.5,0 --duration 12 --push F@6:6.2`` (Wensing and
+    Orin's 3D-SLIP humanoid rejected 40 N s lateral at 3.5 m/s): no fall, no QP fallback,
+    torques within limits.  (The touch-down errors after 3 s are 4-10 cm, not yet under 5 cm.)"""
+    log = run(3.5, 12.0, push=(force, 6.0, 6.2))
     mb.assert_no_fallback_and_torques_within_limits(log, "biped3d")
 
 
@@ -133,11 +148,20 @@ def test_joystick_steps(tmp_path, keyframes):
 
 def test_default_scenarios_joystick_runs_on_the_biped():
     """The default scenario's joystick (accelerate to 2 m/s, turn at 0.5 rad/s).  Its 150 N
-    push after the turn points along the heading; the biped does not survive it yet (the
-    dead-beat plan asks for a step beyond its legs' reach), so that part is not asserted."""
+    push of 0.3 s after the turn (45 N s) points along the heading; the biped does not survive
+    it yet, so that part is not asserted."""
     scenario = load_scenario("default").with_overrides(pushes=())
     result = simulate("biped3d", scenario, RunOptions(robot="biped3d"))
     assert result.summary["status"] == "ok", result.summary["reason"]
+
+
+def test_a_slalom():
+    """``bid-wbc run --robot biped3d --scenario slalom``: the yaw rate switched between +1 and
+    -1 rad/s every 2 s at 2 m/s (the joystick held, ``interpolation = "step"``), 12 s from
+    standing: no fall, no QP fallback, torques within limits."""
+    result = simulate("biped3d", "slalom", RunOptions(robot="biped3d"))
+    assert result.summary["status"] == "ok", result.summary["reason"]
+    mb.assert_no_fallback_and_torques_within_limits(result.log, "biped3d")
 
 
 def test_biped3d_point_runs_from_standing_on_its_own_controller(tmp_path):

@@ -260,7 +260,8 @@ def build_tick(controller):
     yaw = controller.torso.yaw_gains
     gains = [s.swing_kp, s.swing_kd, s.posture_kp, s.posture_kd, s.torso_kp, s.torso_kd,
              yaw[0] if yaw else math.nan, yaw[1] if yaw else math.nan,
-             s.angular_momentum_kp, s.angular_momentum_kd, s.contact_ramp_time]
+             s.angular_momentum_kp, s.angular_momentum_kd, s.contact_ramp_time,
+             math.inf if s.angular_momentum_error_max is None else s.angular_momentum_error_max]
     reg = controller.regularisation.weights
     posture = controller.posture
     tick = _tick.Tick(

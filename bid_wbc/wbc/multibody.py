@@ -353,7 +353,7 @@ class MultibodyController:
                 momentum = state.centroidal_map[3:] @ state.v  # L [N m s]
                 # PD on the whole-body angular momentum: what is left of it at take-off
                 # turns the torso in flight
-                angular.target[:] = (s.angular_momentum_kp * (inertia @ torso.error(state))
+                angular.target[:] = (s.angular_momentum_kp * (inertia @ self._torso_error(state))
                                      - s.angular_momentum_kd * (momentum - inertia @ yaw_rate))
             else:
                 angular.target[:] = 0.0
@@ -379,6 +379,22 @@ class MultibodyController:
         builder = self._builder = self._builder_for(contacts)
         self.last_problem = builder.build(state, tasks, contacts)
         return self.last_problem, contacts
+
+    def _torso_error(self, state: WbcState) -> np.ndarray:
+        """The torso's orientation error e (3,) [rad, world] that the angular-momentum task's
+        ``angular_momentum_kp`` acts on, its roll and pitch each bounded by
+        ``angular_momentum_error_max``.  With one foot down, the moment that turns the torso
+        back comes mostly from the foot's lateral and fore-aft force (the sole's centre of
+        pressure gives a few centimetres of lever): after a push, a 13 degree roll asked for
+        more moment than the hip's torque gives and took the template's lateral force (biped3d:
+        -190 N against +70 N planned, and the robot fell).  Bounded, the torso comes back over
+        a few steps, and the CoM force stays the template's."""
+        error = self.torso.error(state)
+        bound = self.settings.angular_momentum_error_max
+        if bound is not None:
+            error[0] = min(max(error[0], -bound), bound)
+            error[1] = min(max(error[1], -bound), bound)
+        return error
 
     def _builder_for(self, contacts) -> QpBuilder:
         key = tuple(c.name for c in contacts)

@@ -62,6 +62,9 @@ class WbcSettings:
     torso_kd: float = 30.0    # [1/s]
     angular_momentum_kp: float = 0.0  # [1/s^2]
     angular_momentum_kd: float = 0.0  # [1/s]
+    # [rad] bound of the roll and pitch of the orientation error e that angular_momentum_kp acts
+    # on (None: unbounded); see multibody.MultibodyController
+    angular_momentum_error_max: float | None = None
     contact_damping: float = 20.0     # [1/s]
     contact_ramp_time: float = 0.01   # [s]
     torso_yaw_weight: float = 1.0
@@ -99,7 +102,7 @@ class WbcSettings:
             raise ConfigError("wbc.strict", self.strict, "must be true or false")
         if not isinstance(self.compiled, bool):
             raise ConfigError("wbc.compiled", self.compiled, "must be true or false")
-        for name in ("mu", "max_leg_force"):
+        for name in ("mu", "max_leg_force", "angular_momentum_error_max"):
             value = getattr(self, name)
             if value is not None:
                 finite_float(value, f"wbc.{name}", minimum=0.0, strict_min=True)

@@ -109,7 +109,7 @@ class Tick {
        const std::vector<int>& leg_rows, const std::vector<double>& stance_weights,
        const std::vector<double>& flight_weights,
        // gains: swing kp kd, posture kp kd, torso kp kd, torso yaw kp kd (nan: none),
-       // angular momentum kp kd, contact ramp time
+       // angular momentum kp kd, contact ramp time, the angular momentum error bound (inf: none)
        const std::vector<double>& gains, const std::vector<double>& regularisation,
        const std::vector<double>& scales, double eps_abs, long max_iter, double time_limit)
       : mass_(mass), root_nv_(root_nv), torso_(torso_frame), foot_frames_(foot_frames),
@@ -158,6 +158,7 @@ class Tick {
     torso_yaw_gains_ = !std::isnan(gains[6]);
     am_kp_ = gains[8]; am_kd_ = gains[9];
     ramp_time_ = gains[10];
+    am_error_max_ = gains[11];
     reg_ = {regularisation[0], regularisation[1], regularisation[2]};
     accel_scale_ = scales[0]; force_scale_ = scales[1]; torque_scale_ = scales[2];
     for (int j = 0; j < torque_limits_.size(); ++j)
@@ -290,7 +291,10 @@ class Tick {
       if (stance && (am_kp_ != 0 || am_kd_ != 0)) {
         const Mat3 inertia = Ag_.block<3, 3>(3, 3) * torso.rotation.transpose();
         const Vec3 momentum = Ag_.bottomRows<3>() * v_;
-        const Vec3 a = am_kp_ * (inertia * torso_error);
+        Vec3 error = torso_error;  // roll and pitch bounded (MultibodyController._torso_error)
+        error[0] = std::min(std::max(error[0], -am_error_max_), am_error_max_);
+        error[1] = std::min(std::max(error[1], -am_error_max_), am_error_max_);
+        const Vec3 a = am_kp_ * (inertia * error);
         const Vec3 c = momentum - inertia * yaw_rate_v;
         target = a - am_kd_ * c;
       }
@@ -626,7 +630,7 @@ class Tick {
   std::vector<int> leg_rows_, limited_;
   Weights stance_{}, flight_{};
   double swing_kp_, swing_kd_, posture_kp_, posture_kd_, torso_kp_, torso_kd_, torso_yaw_kp_,
-      torso_yaw_kd_, am_kp_, am_kd_, ramp_time_;
+      torso_yaw_kd_, am_kp_, am_kd_, ramp_time_, am_error_max_;
   bool torso_yaw_gains_ = false;
   std::array<double, 3> reg_{};
   double accel_scale_ = 1, force_scale_ = 1, torque_scale_ = 1;
