@@ -187,8 +187,15 @@ ADJUST: dict[str, Adjust] = {
         extra=("--duration", "3"), seconds=2),
     "bid-wbc run --robot biped3d --speed 1,0 --duration 10 --push 0,50,0@5:5.3": Adjust(
         "as typed", seconds=7),
-    "bid-wbc run --robot biped3d --speed 2,0 --duration 12 --push -200,0,0@6:6.2": Adjust(
+    "bid-wbc run --robot biped3d --speed 2,0 --duration 12 --push 0,200,0@6:6.2": Adjust(
         "as typed (a shorter run would end before the push)", seconds=15),
+    "bid-wbc run --robot biped3d --speed 3.5,0 --duration 12 --push 0,-200,0@6:6.2": Adjust(
+        "as typed (a shorter run would end before the push)", seconds=15),
+    "bid-wbc run --robot biped3d --speed 2,0 --duration 12 --push 200,0,0@6:6.2": Adjust(
+        "as typed (a shorter run would end before the push)", seconds=15),
+    "bid-wbc run --robot biped3d --scenario slalom": Adjust(
+        "its 12 s are tests/test_multibody_running.py's run of the same scenario: 3 s here",
+        extra=("--duration", "3"), seconds=2),
     "bid-wbc run --robot biped3d --controller biped3d_raibert --speed 2,0 --duration 20": Adjust(
         "its 20 s are tests/test_multibody_raibert.py's run of the same command (the README's "
         "row and docs/raibert.md): 3 s here", extra=("--duration", "3"), seconds=3),

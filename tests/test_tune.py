@@ -26,7 +26,9 @@ def test_biped3d_tuned_is_close_to_the_hand_made_controller():
     for key in ("apex_height", "touchdown_height"):
         assert template[key] == pytest.approx(getattr(made, key), rel=0.05), key
     assert template["stance_time"] == pytest.approx(0.15, rel=0.10)
-    assert template["sway_offset"] == pytest.approx(made.sway_offset, rel=0.10)
+    # sway_offset: tune's 0.3 x half the hip width (0.03 m here); biped3d.toml plans none, its
+    # push tuning (the 40 N s lateral pushes fell with a planned sway, docs/robots.md)
+    assert template["sway_offset"] == pytest.approx(0.03, rel=0.10) and made.sway_offset == 0.0
     assert template["swing_height"] == pytest.approx(0.12, rel=0.10)
     assert template["command_accel"] == pytest.approx(1.0, rel=0.05)
     wbc = tuned["wbc"]
