@@ -336,3 +336,28 @@ def test_ctrl_c_under_dask_is_one_line_and_keeps_the_rows(tmp_path):
     kept = read_rows(table, spec, spec.tasks())
     assert 1 <= len(kept) < len(spec.tasks())
     assert json.loads((out / "sweep.json").read_text())["complete"] is False
+
+
+def test_a_local_dask_cluster_beside_another_prints_nothing(tmp_path):
+    """A sweep's local Dask cluster while another process holds Dask's default HTTP port 8787
+    (a second cluster on the machine): the sweep completes and writes nothing to stderr (the
+    scheduler's HTTP server takes a free port instead of warning that 8787 is in use)."""
+    import socket
+
+    spec_file = write(tmp_path / "spec.toml", SPEC_TEXT)
+    holder = socket.socket()
+    try:
+        holder.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            holder.bind(("127.0.0.1", 8787))
+            holder.listen()
+        except OSError:  # already held by another process: the situation under test
+            pass
+        done = subprocess.run([sys.executable, "-m", "bid_wbc", "sweep", str(spec_file),
+                               "--out", str(tmp_path / "s"), "--dask-local", "2", "--quiet"],
+                              capture_output=True, text=True, timeout=300)
+    finally:
+        holder.close()
+    assert done.returncode == 0, done.stderr
+    assert done.stderr == ""
+    assert json.loads((tmp_path / "s" / "sweep.json").read_text())["complete"] is True

@@ -276,8 +276,11 @@ class DaskEngine:
         # process's.
         with dask.config.set({"distributed.scheduler.allowed-failures": 1,
                               "distributed.scheduler.worker-saturation": 1.0}), _sigint_blocked():
+            # no dashboard; the scheduler's HTTP server (health, metrics) still starts, on a
+            # free port: on its default 8787 a second cluster on the machine prints a warning
             cluster = LocalCluster(n_workers=self.local_workers, threads_per_worker=1,
                                    processes=True, host="127.0.0.1", dashboard_address=None,
+                                   scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
                                    silence_logs=40)
             return Client(cluster), cluster
 
