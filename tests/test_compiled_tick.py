@@ -215,3 +215,69 @@ def test_the_compiled_state_checks_its_input():
     q[0] = np.nan
     with pytest.raises(BidError, match="not finite"):
         wbc.observe(q, np.zeros(robot.nv))
+
+
+def _tilted_stance(roll: float):
+    """biped3d in double support with its base rolled by ``roll`` [rad], and a stance command."""
+    import pinocchio as pin
+
+    from bid_wbc.robot import load_robot
+    from bid_wbc.wbc.multibody import FootCommand
+
+    robot = load_robot("biped3d")
+    q = robot.posture.copy()
+    q[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(roll, 0.0, 0.0)).coeffs()
+    v = 0.1 * np.random.default_rng(7).normal(size=robot.nv)
+    command = FootCommand((0, 1), np.array([5.0, -3.0, 520.0]), np.array([0.05, 0.05]), {})
+    return robot, q, v, command
+
+
+BOUNDED = dict(w_torso=0.01, w_angular_momentum=5.0, angular_momentum_kp=300.0,
+               angular_momentum_kd=60.0)
+
+
+def test_the_angular_momentum_error_bound_clips_roll_and_pitch():
+    """With ``angular_momentum_error_max`` the stance's angular-momentum target is
+    kp I_G e_b - kd (L - I_G w_ref), e_b the torso's orientation error log3(R_ref R^T) with its
+    roll and pitch clipped to the bound (computed here from Pinocchio's centroidal map)."""
+    import pinocchio as pin
+
+    robot, q, v, command = _tilted_stance(0.3)
+    bound = 0.05
+    wbc = MultibodyController(robot, WbcSettings(angular_momentum_error_max=bound, **BOUNDED))
+    wbc.observe(q, v)
+    wbc.solve(command)
+    data = robot.model.createData()
+    pin.computeCentroidalMap(robot.model, data, q)
+    torso = robot.model.getFrameId(wbc.torso_frame)
+    pin.framesForwardKinematics(robot.model, data, q)
+    rotation = data.oMf[torso].rotation
+    error = pin.log3(rotation.T)  # the reference: heading 0, upright
+    assert abs(error[0]) > 0.25  # rolled 0.3 rad: the bound acts
+    clipped = np.clip(error, -bound, bound)
+    clipped[2] = error[2]
+    inertia = data.Ag[3:, 3:6] @ rotation.T
+    momentum = data.Ag[3:] @ v
+    expected = 300.0 * inertia @ clipped - 60.0 * momentum
+    np.testing.assert_allclose(wbc.angular.target, expected, rtol=1e-9, atol=1e-9)
+
+
+@needs_compiled
+def test_the_compiled_tick_bounds_the_angular_momentum_error_as_the_python_path():
+    """The QP arrays of a tick whose torso is rolled past the bound, built both ways."""
+    robot, q, v, command = _tilted_stance(0.3)
+    problems = []
+    for flag in (False, True):
+        wbc = MultibodyController(robot, WbcSettings(compiled=flag, angular_momentum_error_max=0.05,
+                                                     **BOUNDED))
+        wbc.observe(q, v)
+        wbc.solve(command)
+        problems.append(wbc.last_problem)
+    unbounded = MultibodyController(robot, WbcSettings(**BOUNDED))
+    unbounded.observe(q, v)
+    unbounded.solve(command)
+    (a, b) = problems
+    for key in "HgAbClu":
+        np.testing.assert_allclose(getattr(b, key), getattr(a, key), rtol=1e-13, atol=1e-13,
+                                   err_msg=key)
+    assert not np.allclose(unbounded.last_problem.g, a.g)  # the bound changed the problem
