@@ -12,6 +12,7 @@ A file with a ``[raibert]`` table is a controller of the Raibert baseline
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -55,6 +56,8 @@ class TemplateParams:
     path_error_max: float | None = None  # [m], Joystick.follow (None: the paper)
     velocity_error_max: float | None = None  # [m/s], Joystick.absorb (None: the paper)
     sensed_foot_tolerance: float | None = None  # [m], BidPlanner._foothold (None: the paper)
+    # ((speed [m/s], T_s [s]), ...), bid_wbc.template.timing (None: stance_time, the paper)
+    stance_time_schedule: tuple[tuple[float, float], ...] | None = None
     source: str | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
@@ -107,6 +110,8 @@ class TemplateParams:
                     raise ConfigError(f"template.{name}", value, "must be >= 0 and <= 10 [m] "
                                       "(give reach_forward, reach_inward and reach_outward "
                                       "together, or none)", src)
+        if self.stance_time_schedule is not None:
+            _check_schedule(self.stance_time_schedule, src)
         if not isinstance(self.replan_stance, bool):
             raise ConfigError("template.replan_stance", self.replan_stance,
                               "must be true or false", src)
@@ -118,6 +123,24 @@ class TemplateParams:
     def z_apex_des(self) -> float:
         """Absolute desired apex height z_apex,des = z_floor + Delta z_apex,des [m] (15)."""
         return self.z_floor + self.apex_height
+
+
+def _check_schedule(schedule, source: str | None) -> None:
+    """``template.stance_time_schedule``: at least one (speed [m/s], T_s [s]) pair, speeds
+    >= 0 and increasing, each T_s > 0 and <= 1 s."""
+    allowed = ("a list of [speed m/s, stance time s] pairs, speeds >= 0 and increasing, "
+               "stance times > 0 and <= 1 s")
+    rows = list(schedule) if isinstance(schedule, (list, tuple)) else None
+    if not rows:
+        raise ConfigError("template.stance_time_schedule", schedule, allowed, source)
+    last = -math.inf
+    for row in rows:
+        ok = isinstance(row, (list, tuple)) and len(row) == 2 and all(
+            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+            for x in row)
+        if not ok or not (row[0] >= 0 and row[0] > last and 0 < row[1] <= 1.0):
+            raise ConfigError("template.stance_time_schedule", schedule, allowed, source)
+        last = row[0]
 
 
 @dataclass(frozen=True)
@@ -181,7 +204,8 @@ def _template_values(table: dict, keys, required, source: str | None) -> dict[st
 
 def template_from_table(table: dict, source: str | None = None) -> TemplateParams:
     """Validate a ``[template]`` table and build :class:`TemplateParams`."""
-    check_keys(table, set(_FLOAT_KEYS) | {"cmp_nodes", "first_stance_leg", "gait", "replan_stance"},
+    check_keys(table, set(_FLOAT_KEYS) | {"cmp_nodes", "first_stance_leg", "gait", "replan_stance",
+                                          "stance_time_schedule"},
                "template", source)
     defaults = TemplateParams()
     values = _template_values(table, _FLOAT_KEYS, _REQUIRED, source)
@@ -193,6 +217,11 @@ def template_from_table(table: dict, source: str | None = None) -> TemplateParam
     values["cmp_nodes"] = nodes
     values["gait"] = table.get("gait", defaults.gait)
     values["replan_stance"] = table.get("replan_stance", defaults.replan_stance)
+    schedule = table.get("stance_time_schedule")
+    if schedule is not None:
+        _check_schedule(schedule, source)
+        schedule = tuple((float(v), float(t)) for v, t in schedule)
+    values["stance_time_schedule"] = schedule
     return TemplateParams(source=source, **values)
 
 

@@ -193,6 +193,9 @@ ADJUST: dict[str, Adjust] = {
         "as typed (a shorter run would end before the push)", seconds=15),
     "bid-wbc run --robot biped3d --speed 2,0 --duration 12 --push 200,0,0@6:6.2": Adjust(
         "as typed (a shorter run would end before the push)", seconds=15),
+    "bid-wbc run --robot biped3d --scenario top_speed": Adjust(
+        "its 15 s are tests/test_multibody_running.py's run of the same scenario: 3 s here",
+        extra=("--duration", "3"), seconds=2),
     "bid-wbc run --robot biped3d --scenario slalom": Adjust(
         "its 12 s are tests/test_multibody_running.py's run of the same scenario: 3 s here",
         extra=("--duration", "3"), seconds=2),

@@ -155,6 +155,22 @@ def test_default_scenarios_joystick_runs_on_the_biped():
     assert result.summary["status"] == "ok", result.summary["reason"]
 
 
+def test_top_speed():
+    """``bid-wbc run --robot biped3d --scenario top_speed``: a 0.5 m/s^2 ramp from standing to
+    5 m/s, held 5 s: no fall, tilt < 15 degrees, no QP fallback, torques within limits; the last
+    5 s at 5 m/s within 5 %, every stance there 0.13 s long (controllers/biped3d.toml's
+    stance_time_schedule: 0.15 s up to 3.5 m/s, 0.13 s from 4.5 m/s)."""
+    result = simulate("biped3d", "top_speed", RunOptions(robot="biped3d"))
+    assert result.summary["status"] == "ok", result.summary["reason"]
+    log = result.log
+    assert mb.tilt_deg(log).max() < 15.0
+    mb.assert_no_fallback_and_torques_within_limits(log, "biped3d")
+    late = log["t"] >= 10.0
+    assert abs(np.linalg.norm(log["com_vel"][late, :2].mean(axis=0)) - 5.0) < 0.25
+    durations = [b - a for a, b in mb.stances(log) if log["t"][a] >= 10.0 and b < len(log["t"])]
+    assert len(durations) >= 8 and set(durations) == {130}
+
+
 def test_a_slalom():
     """``bid-wbc run --robot biped3d --scenario slalom``: the yaw rate switched between +1 and
     -1 rad/s every 2 s at 2 m/s (the joystick held, ``interpolation = "step"``), 12 s from

@@ -42,6 +42,7 @@ from .stance import StancePlan, VerticalMemo, plan_stance
 from .sole import Sole
 from .steering import LEFT, RIGHT, Joystick
 from .swing import swing_state, swing_values
+from .timing import StanceTiming
 
 
 _FLIGHT, _STANCE = Phase.FLIGHT, Phase.STANCE
@@ -117,6 +118,8 @@ class BidPlanner:
         self.joystick = joystick
         self.nodes = CmpNodes(params.stance_time, params.cmp_nodes)
         self._verticals = VerticalMemo(params, self.nodes)  # flat floor: see plan_stance
+        # flat floor: each stance's T_s from its touch-down speed (template.timing)
+        self.timing = StanceTiming(params, self.nodes, self._verticals, dt)
         self.gravity_force = np.array([0.0, 0.0, -params.mass * params.gravity])  # m g (1)
         leg = LEFT if params.first_stance_leg == "left" else RIGHT
         self.machine = PhaseMachine(dt=dt, stance_time=params.stance_time, next_leg=leg)
@@ -199,19 +202,20 @@ class BidPlanner:
         hold still); a flight replan never does, so flight ticks plan without the bookkeeping.
         """
         target_fn = self._target(t_now)
+        params, nodes, memo = self.timing.for_velocity(vel)
         foothold = None if foot is None and self.reach is None else \
-            self._foothold(leg, pos, vel, foot, t_start - t_now)
+            self._foothold(leg, pos, vel, foot, t_start - t_now, params.stance_time)
         if self.machine.phase is not _STANCE or foot is not None:
-            return plan_stance(self.params, self.nodes, leg, t_start, pos, vel, target_fn,
-                               foothold=foothold, memo=self._verticals)
+            return plan_stance(params, nodes, leg, t_start, pos, vel, target_fn,
+                               foothold=foothold, memo=memo)
         joystick = self.joystick
         key = (leg, t_start, pos.tobytes(), vel.tobytes(), joystick.yaw, joystick.yaw_rate)
         kept = self._plans.get(key)
         if kept is not None and (target_fn(kept[0].t_next_touchdown, 1 - leg).tobytes()
                                  == kept[1]):
             return kept[0]
-        plan = plan_stance(self.params, self.nodes, leg, t_start, pos, vel, target_fn,
-                           foothold=foothold, memo=self._verticals)
+        plan = plan_stance(params, nodes, leg, t_start, pos, vel, target_fn,
+                           foothold=foothold, memo=memo)
         if len(self._plans) >= _KEPT_PLANS:
             self._plans.clear()
         # the target plan_stance asked target_fn for (a foothold may have moved the plan's)
@@ -221,7 +225,7 @@ class BidPlanner:
         return plan
 
     def _foothold(self, leg: int, pos: np.ndarray, vel: np.ndarray,
-                  foot: np.ndarray | None, horizon: float):
+                  foot: np.ndarray | None, horizon: float, stance_time: float):
         """Where a stance of ``leg`` from the touch-down state ``pos``, ``vel`` must have its
         mean CMP: within ``sensed_foot_tolerance`` [m] of the sensed ``foot`` (at a touch-down:
         a foot that landed off its target moves the plan's CMP to it, not the QP's force to the
@@ -232,7 +236,7 @@ class BidPlanner:
         if self.reach is None:
             return None
         yaw = self.joystick.yaw + self.joystick.yaw_rate * horizon  # the heading at touch-down
-        return self.reach.foothold(leg, pos, vel, yaw, self.params.stance_time)
+        return self.reach.foothold(leg, pos, vel, yaw, stance_time)
 
     def _next_after(self, plan: StancePlan, t_now: float) -> StancePlan:
         pos, vel = self._touchdown_after(plan)
@@ -375,11 +379,12 @@ class BidPlanner:
 
         if machine.phase is _STANCE:
             t_s = machine.t_stance
-            replan = p.replan_stance and replanning(t_s, p.stance_time, self.dt)
+            machine.stance_time = self.stance.stance_time  # T_s of this stance (its plan's)
+            replan = p.replan_stance and replanning(t_s, machine.stance_time, self.dt)
             if replan:
                 self.stance = replan_stance(self.stance, t_s, com_pos, com_vel, self._expected)
             stance = self.stance
-            t_end = min(t_s + self.dt, p.stance_time)
+            t_end = min(t_s + self.dt, machine.stance_time)
             acc = stance.mean_com_acceleration(t_s, t_end, self.dt)
             f_com = p.mass * acc
             if p.replan_stance:
