@@ -191,6 +191,8 @@ ADJUST: dict[str, Adjust] = {
         "as typed (a shorter run would end before the push)", seconds=15),
     "bid-wbc run --robot biped3d --speed 3.5,0 --duration 12 --push 0,-200,0@6:6.2": Adjust(
         "as typed (a shorter run would end before the push)", seconds=15),
+    "bid-wbc run --robot biped3d": Adjust(
+        "as typed (the default scenario's push comes at 9.5 s)", seconds=15),
     "bid-wbc run --robot biped3d --speed 2,0 --duration 12 --push 200,0,0@6:6.2": Adjust(
         "as typed (a shorter run would end before the push)", seconds=15),
     "bid-wbc run --robot biped3d --scenario top_speed": Adjust(
@@ -251,9 +253,6 @@ NOT_RUN = {  # lines of the README and docs/*.md that claim no result, name a co
     "bid-wbc check-robot ROBOT": "robots.md gives the synopsis (its block runs check-robot g1)",
     "bid-wbc run --robot g1 --controller g1_run": (
         FALLS + ": robots.md, the G1 does not run the template's gait yet"),
-    "bid-wbc run --robot biped3d": (
-        FALLS + ": robots.md, the default scenario's 150 N push; "
-        "tests/test_multibody_running.py runs its joystick without the push"),
     "bid-wbc run --robot biped3d --scenario stairs_up_down --out /tmp/stairs": (
         FALLS + ": terrain.md, biped3d on terrain: a foot on the next tread on the climb"),
     "bid-wbc run --robot biped3d --scenario box_jump --out /tmp/box": (

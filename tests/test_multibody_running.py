@@ -146,13 +146,13 @@ def test_joystick_steps(tmp_path, keyframes):
     mb.assert_no_fallback_and_torques_within_limits(log, "biped3d")
 
 
-def test_default_scenarios_joystick_runs_on_the_biped():
-    """The default scenario's joystick (accelerate to 2 m/s, turn at 0.5 rad/s).  Its 150 N
-    push of 0.3 s after the turn (45 N s) points along the heading; the biped does not survive
-    it yet, so that part is not asserted."""
-    scenario = load_scenario("default").with_overrides(pushes=())
-    result = simulate("biped3d", scenario, RunOptions(robot="biped3d"))
+def test_the_default_scenario_runs_on_the_biped():
+    """``bid-wbc run --robot biped3d`` (the default scenario: accelerate to 2 m/s, turn at
+    0.5 rad/s, then 150 N for 0.3 s, 45 N s, along the start's lateral axis, which after the turn
+    points along the heading): no fall, no QP fallback, torques within limits."""
+    result = simulate("biped3d", "default", RunOptions(robot="biped3d"))
     assert result.summary["status"] == "ok", result.summary["reason"]
+    mb.assert_no_fallback_and_torques_within_limits(result.log, "biped3d")
 
 
 def test_top_speed():
