@@ -208,7 +208,10 @@ ADJUST: dict[str, Adjust] = {
     "bid-wbc run --robot biped3d --controller biped3d_raibert --speed 1,0 --duration 20": Adjust(
         "its 20 s are tests/test_multibody_raibert.py's run of the same command: 3 s here",
         extra=("--duration", "3"), seconds=3),
-    "bid-wbc run --robot bolt --speed 0,0": Adjust("as typed", seconds=10),
+    "bid-wbc run --robot bolt --speed 0,0 --gait two_feet": Adjust("as typed", seconds=10),
+    "bid-wbc run --robot bolt --speed 0.5,0 --duration 20": Adjust(
+        "its 20 s are tests/test_robots_external_hopping.py's run of the same command: 3 s here",
+        extra=("--duration", "3"), seconds=3),
     "bid-wbc run --robot biped3d_point --speed 1,0 --duration 20": Adjust(
         "its 20 s are tests/test_multibody_running.py's run of the same command (the README's "
         "row and docs/robots.md): 3 s here", extra=("--duration", "3"), seconds=3),

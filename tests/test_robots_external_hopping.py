@@ -16,10 +16,10 @@ UPPER_BODY = ("waist", "shoulder", "elbow", "wrist")
 
 
 @functools.lru_cache(maxsize=None)
-def hop(robot: str, seconds: float):
+def hop(robot: str, seconds: float, gait: str | None = None):
     scenario = Scenario(duration=seconds, joystick=JoystickSchedule.constant(0.0, 0.0, 0.0),
                         name="hop")
-    return simulate(robot, scenario, RunOptions(robot=robot))
+    return simulate(robot, scenario, RunOptions(robot=robot, gait=gait))
 
 
 def check_torques(log, robot):
@@ -48,7 +48,9 @@ def test_g1_hops_ten_times_within_its_limits():
 
 
 def test_bolt_hops_ten_times_without_falling_within_its_limits():
-    result = hop("bolt", 3.0)
+    """``bid-wbc run --robot bolt --speed 0,0 --gait two_feet``: the shipped controller (tuned
+    for running on alternating legs) hopping on both feet."""
+    result = hop("bolt", 3.0, gait="two_feet")
     log = result.log
     assert result.summary["status"] == "ok"
     assert len(mm.apexes(log)) >= 10
@@ -58,3 +60,24 @@ def test_bolt_hops_ten_times_without_falling_within_its_limits():
     heights = mm.apexes(log)
     design = 0.39  # controllers/bolt.toml: z_floor + apex_height [m]
     assert np.all(np.abs(heights[2:] - design) < 0.03 * design), heights  # from the 3rd hop
+
+
+def test_bolt_runs_on_alternating_legs():
+    """``bid-wbc run --robot bolt --speed 0.5,0 --duration 20`` as typed (the shipped
+    controllers/bolt.toml: tune's alternating gait with its overrides): no fall, one foot on
+    the ground in every stance, left and right in turn, no QP fallback, torques within the
+    URDF's limits; it moves at the command's speed (the last 10 s within 15 % of 0.5 m/s)."""
+    scenario = Scenario(duration=20.0, joystick=JoystickSchedule.constant(0.5, 0.0, 0.0),
+                        name="run")
+    result = simulate("bolt", scenario, RunOptions(robot="bolt"))
+    assert result.summary["status"] == "ok", result.summary["reason"]
+    log = result.log
+    steps = mm.stances(log)
+    assert len(steps) >= 100
+    contact = log["foot_contact"].astype(bool)
+    assert not contact.all(axis=1).any(), "never both feet on the ground"
+    feet = [int(np.flatnonzero(contact[(a + b) // 2])[0]) for a, b in steps]
+    assert all(x != y for x, y in zip(feet, feet[1:])), "the stance feet must alternate"
+    assert np.all(log["qp_status"] != 2)
+    check_torques(log, "bolt")
+    assert abs(mm.mean_speed_last(log, 10.0) - 0.5) < 0.15 * 0.5

@@ -108,7 +108,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, field):
 
 
 # ----------------------------------------------------------------- shipped = tune + overrides
-@pytest.mark.parametrize("robot, gait", [("g1", "two_feet"), ("bolt", "two_feet"),
+@pytest.mark.parametrize("robot, gait", [("g1", "two_feet"), ("bolt", "alternating"),
                                          ("biped3d_point", "alternating")])
 def test_shipped_controller_is_tune_plus_its_overrides(tmp_path, monkeypatch, capsys, robot,
                                                        gait):
