@@ -118,6 +118,15 @@ def assert_no_fallback_and_torques_within_limits(log, robot: str) -> None:
     assert np.all(np.abs(log["tau"]) <= limits * (1 + 1e-9)), "a torque beyond the URDF's effort"
 
 
+def assert_one_foot_each_stance_alternating(log) -> None:
+    """MuJoCo's contacts: never both feet on the ground, and the foot on the ground in the
+    middle of each stance is the other one than in the stance before."""
+    contact = log["foot_contact"].astype(bool)
+    assert not contact.all(axis=1).any(), "never both feet on the ground"
+    feet = [int(np.flatnonzero(contact[(a + b) // 2])[0]) for a, b in stances(log)]
+    assert all(x != y for x, y in zip(feet, feet[1:])), "the stance feet must alternate"
+
+
 def mean_speed_last(log, seconds: float) -> float:
     late = log["t"] >= log["t"][-1] - seconds
     return float(np.linalg.norm(log["com_vel"][late, :2], axis=1).mean())

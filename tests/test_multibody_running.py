@@ -192,11 +192,7 @@ def test_biped3d_point_runs_from_standing_on_its_own_controller(tmp_path):
                  "--out", str(out), "--quiet"]) == 0
     log = dict(np.load(out / "log.npz"))
     assert log["t"][-1] >= 19.99
-    steps = mb.stances(log)
-    assert len(steps) >= 40
-    contact = log["foot_contact"].astype(bool)
-    assert not contact.all(axis=1).any(), "never both feet on the ground"
-    feet = [int(np.flatnonzero(contact[(a + b) // 2])[0]) for a, b in steps]
-    assert all(x != y for x, y in zip(feet, feet[1:])), "the stance feet must alternate"
+    assert len(mb.stances(log)) >= 40
+    mb.assert_one_foot_each_stance_alternating(log)
     assert abs(mb.mean_speed_last(log, 10.0) - 1.0) <= 0.1
     mb.assert_no_fallback_and_torques_within_limits(log, "biped3d_point")

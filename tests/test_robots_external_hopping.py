@@ -72,12 +72,8 @@ def test_bolt_runs_on_alternating_legs():
     result = simulate("bolt", scenario, RunOptions(robot="bolt"))
     assert result.summary["status"] == "ok", result.summary["reason"]
     log = result.log
-    steps = mm.stances(log)
-    assert len(steps) >= 100
-    contact = log["foot_contact"].astype(bool)
-    assert not contact.all(axis=1).any(), "never both feet on the ground"
-    feet = [int(np.flatnonzero(contact[(a + b) // 2])[0]) for a, b in steps]
-    assert all(x != y for x, y in zip(feet, feet[1:])), "the stance feet must alternate"
+    assert len(mm.stances(log)) >= 100
+    mm.assert_one_foot_each_stance_alternating(log)
     assert np.all(log["qp_status"] != 2)
     check_torques(log, "bolt")
     assert abs(mm.mean_speed_last(log, 10.0) - 0.5) < 0.15 * 0.5
