@@ -110,8 +110,9 @@ class TemplateParams:
                     raise ConfigError(f"template.{name}", value, "must be >= 0 and <= 10 [m] "
                                       "(give reach_forward, reach_inward and reach_outward "
                                       "together, or none)", src)
-        if self.stance_time_schedule is not None:
-            _check_schedule(self.stance_time_schedule, src)
+        if self.stance_time_schedule is not None:  # checked, kept as pairs of floats
+            object.__setattr__(self, "stance_time_schedule",
+                               _schedule_pairs(self.stance_time_schedule, src))
         if not isinstance(self.replan_stance, bool):
             raise ConfigError("template.replan_stance", self.replan_stance,
                               "must be true or false", src)
@@ -125,9 +126,9 @@ class TemplateParams:
         return self.z_floor + self.apex_height
 
 
-def _check_schedule(schedule, source: str | None) -> None:
-    """``template.stance_time_schedule``: at least one (speed [m/s], T_s [s]) pair, speeds
-    >= 0 and increasing, each T_s > 0 and <= 1 s."""
+def _schedule_pairs(schedule, source: str | None) -> tuple[tuple[float, float], ...]:
+    """``template.stance_time_schedule`` checked (at least one (speed [m/s], T_s [s]) pair,
+    speeds >= 0 and increasing, each T_s > 0 and <= 1 s) as a tuple of float pairs."""
     allowed = ("a list of [speed m/s, stance time s] pairs, speeds >= 0 and increasing, "
                "stance times > 0 and <= 1 s")
     rows = list(schedule) if isinstance(schedule, (list, tuple)) else None
@@ -141,6 +142,7 @@ def _check_schedule(schedule, source: str | None) -> None:
         if not ok or not (row[0] >= 0 and row[0] > last and 0 < row[1] <= 1.0):
             raise ConfigError("template.stance_time_schedule", schedule, allowed, source)
         last = row[0]
+    return tuple((float(v), float(t)) for v, t in rows)
 
 
 @dataclass(frozen=True)
@@ -217,11 +219,7 @@ def template_from_table(table: dict, source: str | None = None) -> TemplateParam
     values["cmp_nodes"] = nodes
     values["gait"] = table.get("gait", defaults.gait)
     values["replan_stance"] = table.get("replan_stance", defaults.replan_stance)
-    schedule = table.get("stance_time_schedule")
-    if schedule is not None:
-        _check_schedule(schedule, source)
-        schedule = tuple((float(v), float(t)) for v, t in schedule)
-    values["stance_time_schedule"] = schedule
+    values["stance_time_schedule"] = table.get("stance_time_schedule")
     return TemplateParams(source=source, **values)
 
 

@@ -73,6 +73,7 @@ class Adjust:
 SAME_RUN = ("the first line's run ('bid-wbc run', as typed: 12 s) with this option, which "
             "does not change the log (contract.md 'Reproducible'; tests/test_reproducible.py, "
             "tests/test_run_progress.py): 2 s here show the option's own work")
+PUSH_AS_TYPED = "as typed (a shorter run would end before the push)"
 MULTIBODY_LOG = "run --robot biped3d --controller biped3d --speed 0,0 --duration 1 --out out"
 SHORT_SPECS = ("a shortened sweep file: the shipped examples/sweeps/*.toml written into the "
                "folder with each grid axis cut to its two ends ({min, max, count} -> count = 2, "
@@ -80,6 +81,15 @@ SHORT_SPECS = ("a shortened sweep file: the shipped examples/sweeps/*.toml writt
                "exceeded) and a random sample to 4 points (shorten_spec; the push map: 8 runs): its 144 runs took 65 s of both cores, "
                "over a third of this file's budget; the command line itself runs as typed, on "
                "the file of that path")
+
+
+
+def run_elsewhere(length: str, test: str, seconds: float = 2) -> Adjust:
+    """A line whose whole run (``length``, e.g. "12 s") is ``test``'s run of the same command:
+    3 s here."""
+    return Adjust(f"its {length} are {test}'s run of the same command: 3 s here",
+                  extra=("--duration", "3"), seconds=seconds)
+
 
 ADJUST: dict[str, Adjust] = {
     "bid-wbc run --controller my.toml --dt 0.002": Adjust(
@@ -176,42 +186,35 @@ ADJUST: dict[str, Adjust] = {
         "V: 1, 2 or 3 m/s (the README's row): run with the fastest, 3 m/s; the row's 20 s at "
         "each speed are tests/test_multibody_running.py's runs (the same command in the same "
         "loop): 3 s here", replace=(("V,0", "3,0"),), extra=("--duration", "3"), seconds=3),
-    "bid-wbc run --robot biped3d --speed -1,0": Adjust(
-        "its 12 s are tests/test_multibody_running.py's run: 3 s here",
-        extra=("--duration", "3"), seconds=2),
-    "bid-wbc run --robot biped3d --speed 0,0.8": Adjust(
-        "its 12 s are tests/test_multibody_running.py's run: 3 s here",
-        extra=("--duration", "3"), seconds=2),
-    "bid-wbc run --robot biped3d --speed 1.5,0 --yaw-rate 0.5": Adjust(
-        "its 12 s are tests/test_multibody_running.py's run: 3 s here",
-        extra=("--duration", "3"), seconds=2),
+    "bid-wbc run --robot biped3d --speed -1,0":
+        run_elsewhere("12 s", "tests/test_multibody_running.py", seconds=2),
+    "bid-wbc run --robot biped3d --speed 0,0.8":
+        run_elsewhere("12 s", "tests/test_multibody_running.py", seconds=2),
+    "bid-wbc run --robot biped3d --speed 1.5,0 --yaw-rate 0.5":
+        run_elsewhere("12 s", "tests/test_multibody_running.py", seconds=2),
     "bid-wbc run --robot biped3d --speed 1,0 --duration 10 --push 0,50,0@5:5.3": Adjust(
         "as typed", seconds=7),
-    "bid-wbc run --robot biped3d --speed 2,0 --duration 12 --push 0,200,0@6:6.2": Adjust(
-        "as typed (a shorter run would end before the push)", seconds=15),
-    "bid-wbc run --robot biped3d --speed 3.5,0 --duration 12 --push 0,-200,0@6:6.2": Adjust(
-        "as typed (a shorter run would end before the push)", seconds=15),
+    "bid-wbc run --robot biped3d --speed 2,0 --duration 12 --push 0,200,0@6:6.2":
+        Adjust(PUSH_AS_TYPED, seconds=15),
+    "bid-wbc run --robot biped3d --speed 3.5,0 --duration 12 --push 0,-200,0@6:6.2":
+        Adjust(PUSH_AS_TYPED, seconds=15),
     "bid-wbc run --robot biped3d": Adjust(
         "as typed (the default scenario's push comes at 9.5 s)", seconds=15),
-    "bid-wbc run --robot biped3d --speed 2,0 --duration 12 --push 200,0,0@6:6.2": Adjust(
-        "as typed (a shorter run would end before the push)", seconds=15),
-    "bid-wbc run --robot biped3d --scenario top_speed": Adjust(
-        "its 15 s are tests/test_multibody_running.py's run of the same scenario: 3 s here",
-        extra=("--duration", "3"), seconds=2),
-    "bid-wbc run --robot biped3d --scenario slalom": Adjust(
-        "its 12 s are tests/test_multibody_running.py's run of the same scenario: 3 s here",
-        extra=("--duration", "3"), seconds=2),
+    "bid-wbc run --robot biped3d --speed 2,0 --duration 12 --push 200,0,0@6:6.2":
+        Adjust(PUSH_AS_TYPED, seconds=15),
+    "bid-wbc run --robot biped3d --scenario top_speed":
+        run_elsewhere("15 s", "tests/test_multibody_running.py", seconds=2),
+    "bid-wbc run --robot biped3d --scenario slalom":
+        run_elsewhere("12 s", "tests/test_multibody_running.py", seconds=2),
     "bid-wbc run --robot biped3d --controller biped3d_raibert --speed 2,0 --duration 20": Adjust(
         "its 20 s are tests/test_multibody_raibert.py's run of the same command (the README's "
         "row and docs/raibert.md): 3 s here", extra=("--duration", "3"), seconds=3),
     # docs/raibert.md
-    "bid-wbc run --robot biped3d --controller biped3d_raibert --speed 1,0 --duration 20": Adjust(
-        "its 20 s are tests/test_multibody_raibert.py's run of the same command: 3 s here",
-        extra=("--duration", "3"), seconds=3),
+    "bid-wbc run --robot biped3d --controller biped3d_raibert --speed 1,0 --duration 20":
+        run_elsewhere("20 s", "tests/test_multibody_raibert.py", seconds=3),
     "bid-wbc run --robot bolt --speed 0,0 --gait two_feet": Adjust("as typed", seconds=10),
-    "bid-wbc run --robot bolt --speed 0.5,0 --duration 20": Adjust(
-        "its 20 s are tests/test_robots_external_hopping.py's run of the same command: 3 s here",
-        extra=("--duration", "3"), seconds=3),
+    "bid-wbc run --robot bolt --speed 0.5,0 --duration 20":
+        run_elsewhere("20 s", "tests/test_robots_external_hopping.py", seconds=3),
     "bid-wbc run --robot biped3d_point --speed 1,0 --duration 20": Adjust(
         "its 20 s are tests/test_multibody_running.py's run of the same command (the README's "
         "row and docs/robots.md): 3 s here", extra=("--duration", "3"), seconds=3),

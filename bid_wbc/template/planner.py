@@ -376,10 +376,10 @@ class BidPlanner:
                     self.stance = self._plan(machine.next_leg, t, com_pos, com_vel, t,
                                              foot=np.asarray(foot, float))
                     self._first_ground = None
+                machine.stance_time = self.stance.stance_time  # T_s of this stance (its plan's)
 
         if machine.phase is _STANCE:
             t_s = machine.t_stance
-            machine.stance_time = self.stance.stance_time  # T_s of this stance (its plan's)
             replan = p.replan_stance and replanning(t_s, machine.stance_time, self.dt)
             if replan:
                 self.stance = replan_stance(self.stance, t_s, com_pos, com_vel, self._expected)

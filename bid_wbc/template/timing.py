@@ -40,21 +40,17 @@ class StanceTiming:
     def __init__(self, params: TemplateParams, nodes: CmpNodes, memo: VerticalMemo,
                  dt: float):
         self.base = (params, nodes, memo)
-        self.schedule = params.stance_time_schedule
         self.dt = dt
         self._base_ticks = round(params.stance_time / dt)
         self._kept: dict[int, tuple[TemplateParams, CmpNodes, VerticalMemo]] = {}
 
-    def ticks(self, vel_td: np.ndarray) -> int:
-        """Stance time [control periods] of a stance from touch-down velocity ``vel_td``."""
-        if self.schedule is None:
-            return self._base_ticks
-        speed = math.hypot(float(vel_td[0]), float(vel_td[1]))
-        return max(2, round(scheduled_stance_time(self.schedule, speed) / self.dt))
-
     def for_velocity(self, vel_td: np.ndarray) -> tuple[TemplateParams, CmpNodes, VerticalMemo]:
         """(params, nodes, memo) of a stance from touch-down velocity ``vel_td`` (2+,) [m/s]."""
-        ticks = self.ticks(vel_td)
+        schedule = self.base[0].stance_time_schedule
+        if schedule is None:
+            return self.base
+        speed = math.hypot(float(vel_td[0]), float(vel_td[1]))
+        ticks = max(2, round(scheduled_stance_time(schedule, speed) / self.dt))
         if ticks == self._base_ticks:
             return self.base
         kept = self._kept.get(ticks)
