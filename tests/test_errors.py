@@ -39,6 +39,12 @@ def controller_with(tmp_path, old: str, new: str) -> Path:
     ("mass = 50.0", "", "template.mass"),
     ("cmp_nodes = 16", "cmp_nodes = 3", "template.cmp_nodes"),
     ('first_stance_leg = "left"', 'first_stance_leg = "middle"', "template.first_stance_leg"),
+    ("stance_time = 0.15", "stance_time = 0.15\nstance_time_schedule = [[4.5, 0.13], [3.5, 0.15]]",
+     "template.stance_time_schedule"),
+    ("stance_time = 0.15", 'stance_time = 0.15\nstance_time_schedule = "fast"',
+     "template.stance_time_schedule"),
+    ("stance_time = 0.15", "stance_time = 0.15\nstance_time_schedule = [[4.0, nan]]",
+     "template.stance_time_schedule"),
 ])
 def test_bad_controller_values_name_the_field(tmp_path, old, new, field, capsys):
     path = controller_with(tmp_path, old, new)
@@ -169,3 +175,15 @@ def test_unwritable_output_is_a_one_line_error(tmp_path, capsys):
     assert main(["run", "--no-qp", "--duration", "0.5", "--out", str(blocker / "out")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and str(blocker) in err[0]
+
+
+@pytest.mark.parametrize("value", ["-0.1", "0.0", "nan", '"small"'])
+def test_a_bad_angular_momentum_error_bound_is_one_line(tmp_path, value, capsys):
+    """``[wbc] angular_momentum_error_max``: > 0 [rad] or absent; anything else is one line
+    naming it, exit 2, nothing written."""
+    path = controller_with(tmp_path, "[wbc]\n", f"[wbc]\nangular_momentum_error_max = {value}\n")
+    out_dir = tmp_path / "out"
+    assert main(["run", "--controller", str(path), "--duration", "1", "--out", str(out_dir)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "wbc.angular_momentum_error_max" in err[0], err
+    assert not out_dir.exists()
