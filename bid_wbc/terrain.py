@@ -203,7 +203,8 @@ class Terrain:
         return best
 
     def foothold(self, x: float, y: float, prefer: float | None = None,
-                 ahead: tuple[float, float] | None = None) -> tuple[float, float, float]:
+                 ahead: tuple[float, float] | None = None,
+                 prior: tuple[float, float] | None = None) -> tuple[float, float, float]:
         """The foothold (x, y, z) nearest to (x, y) that keeps ``margin`` from every edge.
 
         Steps: x is moved out of the band |x - edge| < margin to its nearer side.  Stones: the
@@ -211,17 +212,28 @@ class Terrain:
         ``margin`` of a box's rim moves onto the box or off it, whichever is nearer.  In such a
         band ``ahead`` (a direction (dx, dy), the travel's) picks the side that lies ahead
         instead of the nearer one, and ``prefer`` [m] the side of that ground height (before
-        either).  An obstacle: a point on it or within ``margin`` of it moves off it, across
+        either).  With ``ahead``, ``prior`` ((x, y) [m], the foot before this one) refines the
+        choice: on steps the side behind is kept when the prior foot has not stood on that step
+        (a foot on each step in turn, none skipped because its band sent the foot ahead); at a
+        box the nearer side is kept when it lies ahead of the prior foot (a foot short of the
+        box stays on the floor rather than stretch onto it).  An obstacle: a point on it or within ``margin`` of it moves off it, across
         its nearest side (with ``ahead``: along the travel, across the side it leaves by).
         """
         m = self.margin
         if self.kind == "steps":
-            for edge in self._edges:
+            edges = self._edges
+            for k, edge in enumerate(edges):
                 if abs(x - edge) < m:
                     below, above = float(edge - m), float(edge + m)
                     x = below if x < edge else above
                     if ahead is not None and ahead[0] != 0.0:
-                        x = above if ahead[0] > 0.0 else below
+                        forward = ahead[0] > 0.0
+                        x = above if forward else below
+                        if prior is not None:  # the step behind is new to the feet: stay on it
+                            if forward and k > 0 and prior[0] < edges[k - 1]:
+                                x = below
+                            elif not forward and k + 1 < len(edges) and prior[0] > edges[k + 1]:
+                                x = above
                     if prefer is not None and self.height(x, y) != prefer:
                         other = above if x == below else below
                         if self.height(other, y) == prefer:
@@ -244,6 +256,11 @@ class Terrain:
                     if ahead is not None:  # the side ahead: into the box if the travel is
                         cx, cy = box.centre
                         inside = (cx - x) * ahead[0] + (cy - y) * ahead[1] > 0.0
+                        if prior is not None:  # the nearer side, where it lies ahead of prior
+                            near = box.nearest_inside(x, y, m) if d < 0 else \
+                                box.nearest_outside(x, y, m)
+                            if (near[0] - prior[0]) * ahead[0] + (near[1] - prior[1]) * ahead[1] > 0.0:
+                                inside = d < 0
                     if prefer is not None:
                         inside = prefer == box.height
                     x, y = box.nearest_inside(x, y, m) if inside else box.nearest_outside(x, y, m)

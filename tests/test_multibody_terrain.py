@@ -101,13 +101,23 @@ def test_the_margin_measure_on_a_hand_made_case():
     assert margin_inside((2.9, 0.0), 0.0, boxes) == pytest.approx(0.1)
 
 
+def test_box_jump_runs():
+    """``bid-wbc run --robot biped3d --scenario box_jump``: onto the 0.3 m box at 1 m/s, across
+    it and off it, 9 s: status ok, no QP fallback, torques within the URDF's limits."""
+    result = run("box_jump")
+    assert result.summary["status"] == "ok", result.summary["reason"]
+    mb.assert_no_fallback_and_torques_within_limits(result.log, "biped3d")
+    feet = [float(result.log["foot_targets"][a - 1, 0, 2]) for a, _ in mb.stances(result.log)]
+    assert 0.3 in feet and feet[-1] == 0.0  # on the box and off it again
+
+
 @pytest.mark.parametrize("name", ["box_jump"])
 def test_every_touch_down_holds_the_whole_sole_on_its_support(name):
-    """Until the robot falls (box_jump still falls on biped3d, docs/terrain.md), every contact
-    point of each stance foot lies on the support planned for it, at least 2 cm inside its
-    edges.  (Before the sole's footholds, box_jump landed on the box with two corners 3 cm off
-    its rim.)  On ``stairs_up_down`` this does not hold: its 8th touch-down lands on the next
-    tread (docs/terrain.md)."""
+    """Every contact point of each stance foot lies on the support planned for it, at least
+    2 cm inside its edges (until a fall, tilted past 20 degrees).  (Before the sole's
+    footholds, box_jump landed on the box with two corners 3 cm off its rim.)  On
+    ``stairs_up_down``, which still falls, one touch-down before the fall meets its tread with
+    the sole tilted, a corner 11 cm above it (docs/terrain.md)."""
     result = run(name)
     robot = load_robot("biped3d")
     table = load_scenario(name).terrain.to_table()

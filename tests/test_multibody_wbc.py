@@ -9,7 +9,7 @@ import pytest
 
 from bid_wbc.errors import ConfigError
 from bid_wbc.robot import load_robot
-from bid_wbc.template.swing import swing_position, swing_state
+from bid_wbc.template.swing import swing_position, swing_state, swing_values
 from bid_wbc.wbc import QpStatus, VariableLayout, WbcSettings
 from bid_wbc.wbc.multibody import FootCommand, MultibodyController, SwingReference
 
@@ -145,6 +145,35 @@ def test_swing_state_derivatives_are_the_splines():
         np.testing.assert_allclose(acc, (plus - 2 * pos + minus) / dt ** 2, atol=2e-3)
     _, vel, acc = swing_state(lift, target, t_lift, t_land, 1.4, h)
     assert not vel.any() and not acc.any()
+
+
+def test_a_landing_speed_lands_the_swing_going_down():
+    """``swing_values(..., landing_speed=V)``: the paper's spline plus V T s^4 (1 - s) on the
+    height (T the swing time): the same at lift-off and landing, velocity -V (down) at the
+    landing instead of 0, never below the paper's spline, the velocity and acceleration the
+    position's derivatives (central differences)."""
+    lift, target = np.array([0.1, 0.2, 0.3]), np.array([0.5, 0.1, 0.4])
+    t_lift, t_land, h, speed = 1.0, 1.3, 0.12, 0.25
+
+    def values(t, v=speed):
+        return [np.array(x) for x in swing_values(lift, target, t_lift, t_land, t, h, v)]
+    for t in (t_lift, t_land):
+        np.testing.assert_allclose(values(t)[0], values(t, 0.0)[0], atol=1e-15)
+    eps = 1e-7
+    _, vel_end, _ = values(t_land - eps)
+    assert vel_end[2] == pytest.approx(swing_state(lift, target, t_lift, t_land, t_land - eps,
+                                                   h)[1][2] - speed, abs=1e-5)
+    assert vel_end[2] < -0.2
+    for t in np.linspace(t_lift + 0.01, t_land - 0.01, 9):
+        pos, vel, acc = values(t)
+        s = (t - t_lift) / (t_land - t_lift)
+        paper = values(t, 0.0)[0]
+        assert pos[2] - paper[2] == pytest.approx(speed * 0.3 * s**4 * (1 - s), abs=1e-12)
+        np.testing.assert_array_equal(pos[:2], paper[:2])
+        dt = 1e-6
+        plus, minus = values(t + dt)[0], values(t - dt)[0]
+        np.testing.assert_allclose(vel, (plus - minus) / (2 * dt), atol=1e-6)
+        np.testing.assert_allclose(acc, (plus - 2 * pos + minus) / dt ** 2, atol=2e-3)
 
 
 def test_per_phase_weights():

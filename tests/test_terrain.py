@@ -280,6 +280,45 @@ def test_terrain_geometry():
     assert stones.offset(0.1).height(0.0, 0.0) == pytest.approx(0.15)
 
 
+def test_a_foot_on_each_step_in_turn():
+    """``Terrain.foothold(..., ahead, prior)`` on steps: in an edge band the side ahead,
+    unless the step behind is one the prior foot has not stood on (then that step: no step
+    skipped); the same running down (the travel along -x)."""
+    steps = terrain_from_table({"kind": "steps", "margin": 0.1,
+                                "steps": [[1.0, 1.6, 0.1], [1.6, 2.2, 0.2], [2.2, 2.8, 0.3]]})
+    forward, backward = (1.0, 0.0), (-1.0, 0.0)
+    assert steps.foothold(1.55, 0.0, ahead=forward) == pytest.approx((1.7, 0.0, 0.2))
+    # the prior foot on the floor before the steps: the first step (behind the band) is new
+    assert steps.foothold(1.55, 0.0, ahead=forward, prior=(0.8, 0.0)) == \
+        pytest.approx((1.5, 0.0, 0.1))
+    # the prior foot on the first step: on to the second
+    assert steps.foothold(1.55, 0.0, ahead=forward, prior=(1.2, 0.0)) == \
+        pytest.approx((1.7, 0.0, 0.2))
+    # down: from the third step past the band between the second and the first
+    assert steps.foothold(1.62, 0.0, ahead=backward, prior=(2.5, 0.0)) == \
+        pytest.approx((1.7, 0.0, 0.2))
+    assert steps.foothold(1.62, 0.0, ahead=backward, prior=(1.9, 0.0)) == \
+        pytest.approx((1.5, 0.0, 0.1))
+    # outside every band the foothold is the point itself, whatever the prior foot
+    assert steps.foothold(1.9, 0.0, ahead=forward, prior=(0.0, 0.0)) == (1.9, 0.0, 0.2)
+
+
+def test_a_foot_short_of_a_box_stays_on_the_floor():
+    """At a box's rim with ``ahead`` and ``prior``: the nearer side when it lies ahead of the
+    prior foot, else the side ahead."""
+    boxes = terrain_from_table({"kind": "boxes", "margin": 0.15,
+                                "box": [{"centre": [3.5, 0.0], "size": [1.0, 1.0], "height": 0.3}]})
+    forward = (1.0, 0.0)
+    assert boxes.foothold(2.95, 0.0, ahead=forward) == pytest.approx((3.15, 0.0, 0.3))
+    assert boxes.foothold(2.95, 0.0, ahead=forward, prior=(2.5, 0.0)) == \
+        pytest.approx((2.85, 0.0, 0.0))
+    # the floor side would lie behind the prior foot: onto the box
+    assert boxes.foothold(2.95, 0.0, ahead=forward, prior=(2.9, 0.0)) == \
+        pytest.approx((3.15, 0.0, 0.3))
+    assert boxes.foothold(3.05, 0.0, ahead=forward, prior=(2.5, 0.0)) == \
+        pytest.approx((3.15, 0.0, 0.3))
+
+
 def _stance_inputs():
     from bid_wbc.config import load_controller
     from bid_wbc.template import CmpNodes

@@ -45,7 +45,7 @@ from ..errors import ConfigError, NoPlanError
 from ..template.phase import Phase, other_leg
 from ..template.planner import TemplateOutput
 from ..template.steering import Joystick
-from ..template.swing import swing_state
+from ..template.swing import landing_term, swing_state
 from .leg import extension_stiffness, leg_axis, leg_force, liftoff_energy, mechanical_energy
 from .params import RaibertParams
 from .planner import RaibertPlanner
@@ -59,8 +59,6 @@ ON_FLOOR = 0.01
 TOUCHDOWN_SPEED = 0.5
 """Downward speed [m/s] with which a swing foot's reference meets the floor, and keeps going
 down after the landing time until the contact is sensed (:func:`landing_swing`)."""
-PROBE_POWER = 4
-"""n of the landing term s^n (1 - s): the speed builds up in the last part of the swing."""
 LEAD_GAIN = 0.5
 """Each touch-down moves a leg's contact lead this fraction of the way to the one measured."""
 MAX_LEAD = 0.06
@@ -71,12 +69,12 @@ def landing_swing(lift_pos: np.ndarray, target: np.ndarray, t_lift: float, t_lan
                   t: float, lift_height: float, speed: float
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """BID's swing spline (:func:`~bid_wbc.template.swing.swing_state`: position [m], velocity
-    [m/s], acceleration [m/s^2]) with a landing speed: its height gets the term
-    z_l = V T s^n (1 - s) (T = t_land - t_lift, s = (t - t_lift) / T, n = :data:`PROBE_POWER`,
-    V = ``speed``), zero with zero velocity at lift-off and zero with velocity -V at the landing
-    time; after it the reference keeps going down at V (z = z_target - V (t - t_land)).  BID's
-    spline lands with zero velocity, so that a millimetre of tracking error moves the contact by
-    tens of milliseconds, or leaves the foot hovering above the floor."""
+    [m/s], acceleration [m/s^2]) with a landing speed: its height gets the landing term
+    V T s^n (1 - s) of :func:`~bid_wbc.template.swing.landing_term` (V = ``speed``), zero with
+    zero velocity at lift-off and zero with velocity -V at the landing time; after it the
+    reference keeps going down at V (z = z_target - V (t - t_land)).  BID's spline lands with
+    zero velocity, so that a millimetre of tracking error moves the contact by tens of
+    milliseconds, or leaves the foot hovering above the floor."""
     pos, vel, acc = swing_state(lift_pos, target, t_lift, t_land, t, lift_height)
     duration = t_land - t_lift
     if t >= t_land:
@@ -85,10 +83,10 @@ def landing_swing(lift_pos: np.ndarray, target: np.ndarray, t_lift: float, t_lan
         return pos, vel, acc
     s = (t - t_lift) / duration
     if s > 0.0:
-        n = PROBE_POWER
-        pos[2] += speed * duration * s ** n * (1.0 - s)
-        vel[2] += speed * (n * s ** (n - 1) - (n + 1) * s ** n)
-        acc[2] += speed * (n * (n - 1) * s ** (n - 2) - (n + 1) * n * s ** (n - 1)) / duration
+        z, vz, az = landing_term(s, duration, speed)
+        pos[2] += z
+        vel[2] += vz
+        acc[2] += az
     return pos, vel, acc
 
 

@@ -34,6 +34,7 @@ import numpy as np
 from ..config import TemplateParams
 from ..errors import NoPlanError
 from .horizontal import CmpNodes
+from .reach import FootholdFn
 from .stance import StanceGround, StancePlan, TargetFn, plan_stance
 from .stones import plan_on_stones
 
@@ -51,7 +52,9 @@ def plan_on_terrain(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, 
                     pos_td: np.ndarray, vel_td: np.ndarray, target_fn: TargetFn,
                     z_stance: float, z_next: float | None = None,
                     foot: np.ndarray | None = None, speed: float = 0.0,
-                    prefer: bool = False, ahead: bool = False) -> StancePlan:
+                    prefer: bool = False, ahead: bool = False,
+                    reach: FootholdFn | None = None,
+                    prior: tuple[float, float] | None = None) -> StancePlan:
     """Plan a stance on ``terrain`` (module docstring).
 
     ``z_stance`` [m]: the ground under the foot (a guess for a previewed stance, refined from its
@@ -77,7 +80,8 @@ def plan_on_terrain(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, 
         side = z_stance if prefer else None
 
         def foothold(cmp):
-            return terrain.foothold(float(cmp[0]), float(cmp[1]), side, forward)[:2]
+            x, y = (float(cmp[0]), float(cmp[1])) if reach is None else reach(cmp)
+            return terrain.foothold(x, y, side, forward, prior)[:2]
     z_next = z_stance if z_next is None else z_next
     over = -math.inf  # the top of an obstacle the following flight crosses
     plan = None
@@ -94,7 +98,8 @@ def plan_on_terrain(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, 
             break
         new_stance = z_stance if foot is not None else \
             terrain.height(float(plan.foot[0]), float(plan.foot[1]))
-        next_foot = terrain.foothold(*next_foot_estimate(plan), ahead=forward)
+        next_foot = terrain.foothold(*next_foot_estimate(plan), ahead=forward,
+                                     prior=(float(plan.foot[0]), float(plan.foot[1])))
         new_next = next_foot[2]
         new_over = terrain.obstacle_top(plan.foot[:2], next_foot[:2])
         if new_stance == z_stance and new_next == z_next and new_over == over:

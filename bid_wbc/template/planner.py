@@ -181,13 +181,18 @@ class BidPlanner:
 
     def _plan(self, leg: int, t_start: float, pos: np.ndarray, vel: np.ndarray,
               t_now: float, z_ground: float | None = None, z_next: float | None = None,
-              foot: np.ndarray | None = None, prefer: bool = False) -> StancePlan:
+              foot: np.ndarray | None = None, prefer: bool = False,
+              prior: np.ndarray | None = None) -> StancePlan:
         if self.terrain is None:
             return self._plan_flat(leg, t_start, pos, vel, t_now, foot)
+        reach = None if foot is not None or self.reach is None else \
+            self._foothold(leg, pos, vel, None, t_start - t_now, self.params.stance_time)
         return plan_on_terrain(self.params, self.nodes, self.terrain, leg, t_start, pos, vel,
                                self._target(t_now), z_ground, z_next, foot,
                                float(np.hypot(*self.joystick.vel)), prefer,
-                               ahead=self.sole is not None)
+                               ahead=self.sole is not None, reach=reach,
+                               prior=None if prior is None else (float(prior[0]),
+                                                                 float(prior[1])))
 
     def _plan_flat(self, leg: int, t_start: float, pos: np.ndarray, vel: np.ndarray,
                    t_now: float, foot: np.ndarray | None = None) -> StancePlan:
@@ -243,9 +248,10 @@ class BidPlanner:
         if self.terrain is None:  # the flat floor: _plan's first case
             return self._plan_flat(1 - plan.leg, plan.t_next_touchdown, pos, vel, t_now)
         if plan.ground is None:
-            return self._plan(other_leg(plan.leg), plan.t_next_touchdown, pos, vel, t_now)
+            return self._plan(other_leg(plan.leg), plan.t_next_touchdown, pos, vel, t_now,
+                              prior=plan.foot)
         return self._plan(other_leg(plan.leg), plan.t_next_touchdown, pos, vel, t_now,
-                          plan.ground.next)
+                          plan.ground.next, prior=plan.foot)
 
     def _touchdown_after(self, plan: StancePlan) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`StancePlan.next_touchdown_state` of ``plan``; in stance, kept for the plans
@@ -270,8 +276,12 @@ class BidPlanner:
         for attempt in range(4):  # the last attempts keep the foot on the predicted ground
             td = predict_touchdown(com_pos, com_vel, ground, p.touchdown_height, p.apex_td_min,
                                    p.gravity)
+            if attempt == 0:
+                self._absorb(td.vel)
+                self._follow(td.pos, td.dt_touchdown, self.machine.next_leg)
             first = self._plan(self.machine.next_leg, t + td.dt_touchdown, td.pos, td.vel, t,
-                               ground, prefer=attempt >= 2)
+                               ground, prefer=attempt >= 2,
+                               prior=self.lift_pos[other_leg(self.machine.next_leg)])
             if first.foot[2] == ground:
                 break
             ground = float(first.foot[2])
@@ -372,6 +382,8 @@ class BidPlanner:
                     self.stance = self._plan(machine.next_leg, t, com_pos, com_vel, t,
                                              foot=sensed)
                 else:  # the stance stands where its foot (two feet: their middle) touched
+                    self._absorb(com_vel)
+                    self._follow(com_pos, 0.0, machine.next_leg)
                     foot = np.mean(feet, axis=0) if two_feet else feet[machine.next_leg]
                     self.stance = self._plan(machine.next_leg, t, com_pos, com_vel, t,
                                              foot=np.asarray(foot, float))
@@ -411,13 +423,15 @@ class BidPlanner:
                         self._lift_height(leg, first.foot))
             stance_legs = (LEFT, RIGHT) if stance is not None else ()
         else:
+            # on terrain the swing meets its ground with a downward speed (swing.py)
+            landing_speed = 0.0 if terrain is None else p.swing_landing_speed
             for plan in (first, second):
                 leg = plan.leg
                 if stance is not None and leg == stance.leg:
                     continue
                 foot_refs[leg], vel, acc = swing_values(
                     self.lift_pos[leg], plan.foot, float(self.lift_time[leg]), plan.t_start, t,
-                    self._lift_height(leg, plan.foot))
+                    self._lift_height(leg, plan.foot), landing_speed)
                 if vel is not None:  # else the foot rests: zero velocity and acceleration
                     foot_vel[leg], foot_acc[leg] = vel, acc
                 if feet is not None and stance is None and plan is first \

@@ -6,12 +6,21 @@ target; vertically the same blend from the lift-off height plus the quartic 16 h
 lifts it by h at mid-swing, with zero vertical velocity at lift-off and touch-down (s is the
 normalised swing time).  A foot lifts off the floor, except at the start of a run when a
 multibody robot's feet hang above it.
+
+A landing speed V > 0 (a robot's sensed touch-down) adds the term V T s^n (1 - s) to the height
+(T the swing time, n = :data:`LANDING_POWER`): zero at lift-off with zero velocity, zero at the
+landing with velocity -V.  The paper's spline meets the ground with zero vertical velocity, so
+that the last tens of milliseconds of a swing lie within millimetres of the ground and a foot
+that tracks a centimetre low touches down that much earlier, with the CoM higher than planned.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from ..floats import floats
+
+LANDING_POWER = 4
+"""n of the landing term V T s^n (1 - s): its speed builds up in the last part of the swing."""
 
 
 def swing_position(lift_pos: np.ndarray, target: np.ndarray, t_lift: float, t_land: float,
@@ -36,9 +45,11 @@ def swing_state(lift_pos: np.ndarray, target: np.ndarray, t_lift: float, t_land:
 
 
 def swing_values(lift_pos, target, t_lift: float, t_land: float, t: float,
-                 lift_height: float) -> tuple[tuple, tuple | None, tuple | None]:
+                 lift_height: float, landing_speed: float = 0.0
+                 ) -> tuple[tuple, tuple | None, tuple | None]:
     """:func:`swing_state` as three tuples of floats (x, y, z), for a caller that writes them
-    into its own arrays; the velocity and acceleration are None (zero) when the foot rests."""
+    into its own arrays; the velocity and acceleration are None (zero) when the foot rests.
+    ``landing_speed`` V [m/s]: the landing term of the module docstring (0: none)."""
     duration = t_land - t_lift
     raw = 1.0 if duration <= 0.0 else (t - t_lift) / duration
     s = min(max(raw, 0.0), 1.0)
@@ -57,5 +68,21 @@ def swing_values(lift_pos, target, t_lift: float, t_land: float, t: float,
     d_lift = 32.0 * lift_height * s * u * (1.0 - 2.0 * s) * rate
     dd_lift = 32.0 * lift_height * (1.0 - 6.0 * s + 6.0 * s * s) * rate * rate
     dx, dy, dz = x1 - x0, y1 - y0, z1 - z0
-    return (position, (dx * d_blend, dy * d_blend, dz * d_blend + d_lift),
-            (dx * dd_blend, dy * dd_blend, dz * dd_blend + dd_lift))
+    velocity = (dx * d_blend, dy * d_blend, dz * d_blend + d_lift)
+    acceleration = (dx * dd_blend, dy * dd_blend, dz * dd_blend + dd_lift)
+    if landing_speed:
+        z, vz, az = landing_term(s, duration, landing_speed)
+        position = (position[0], position[1], position[2] + z)
+        velocity = (velocity[0], velocity[1], velocity[2] + vz)
+        acceleration = (acceleration[0], acceleration[1], acceleration[2] + az)
+    return position, velocity, acceleration
+
+
+def landing_term(s: float, duration: float, speed: float) -> tuple[float, float, float]:
+    """The landing term V T s^n (1 - s) of the module docstring at the normalised swing time
+    ``s`` of a swing of ``duration`` T [s] with landing speed ``speed`` V [m/s]: its height [m],
+    vertical velocity [m/s] and acceleration [m/s^2]."""
+    n = LANDING_POWER
+    return (speed * duration * s ** n * (1.0 - s),
+            speed * (n * s ** (n - 1) - (n + 1) * s ** n),
+            speed * (n * (n - 1) * s ** (n - 2) - (n + 1) * n * s ** (n - 1)) / duration)
