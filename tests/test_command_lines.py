@@ -206,6 +206,10 @@ ADJUST: dict[str, Adjust] = {
         run_elsewhere("15 s", "tests/test_multibody_running.py", seconds=2),
     "bid-wbc run --robot biped3d --scenario slalom":
         run_elsewhere("12 s", "tests/test_multibody_running.py", seconds=2),
+    "bid-wbc run --robot biped3d --scenario box_jump":
+        run_elsewhere("9 s", "tests/test_multibody_terrain.py", seconds=2),
+    "bid-wbc run --robot biped3d --scenario box_jump --out /tmp/box":
+        run_elsewhere("9 s", "tests/test_multibody_terrain.py", seconds=2),
     "bid-wbc run --robot biped3d --controller biped3d_raibert --speed 2,0 --duration 20": Adjust(
         "its 20 s are tests/test_multibody_raibert.py's run of the same command (the README's "
         "row and docs/raibert.md): 3 s here", extra=("--duration", "3"), seconds=3),
@@ -260,13 +264,12 @@ NOT_RUN = {  # lines of the README and docs/*.md that claim no result, name a co
     "bid-wbc run --robot g1 --controller g1_run": (
         FALLS + ": robots.md, the G1 does not run the template's gait yet"),
     "bid-wbc run --robot biped3d --scenario stairs_up_down --out /tmp/stairs": (
-        FALLS + ": terrain.md, biped3d on terrain: a foot on the next tread on the climb"),
-    "bid-wbc run --robot biped3d --scenario box_jump --out /tmp/box": (
-        FALLS + ": terrain.md, biped3d on terrain: off the box"),
+        FALLS + ": terrain.md, biped3d on terrain: at the top landing, after a lateral "
+        "oscillation that grows on the climb"),
     "bid-wbc run --robot biped3d --scenario hurdles --out /tmp/hurdles": (
-        FALLS + ": terrain.md, biped3d on terrain: after the second hurdle"),
+        FALLS + ": terrain.md, biped3d on terrain: after the first hurdle"),
     "bid-wbc run --robot biped3d --scenario stepping_stones_sole --out /tmp/stones": (
-        FALLS + ": terrain.md, biped3d on terrain: on its third stance"),
+        FALLS + ": terrain.md, biped3d on terrain: on its second stance"),
     "bid-wbc bench": "performance.md names the command of its table (as 'bench --json' below)",
     "bid-wbc bench --json": (
         "performance.md names the measurement behind its table (45 s of both cores); the "
