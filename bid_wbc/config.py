@@ -57,6 +57,7 @@ class TemplateParams:
     velocity_error_max: float | None = None  # [m/s], Joystick.absorb (None: the paper)
     sensed_foot_tolerance: float | None = None  # [m], BidPlanner._foothold (None: the paper)
     swing_landing_speed: float = 0.0  # [m/s] on terrain, bid_wbc.template.swing (0: the paper)
+    landing_leg_margin: float | None = None  # [m] on terrain, BidPlanner.step (None: no bound)
     # ((speed [m/s], T_s [s]), ...), bid_wbc.template.timing (None: stance_time, the paper)
     stance_time_schedule: tuple[tuple[float, float], ...] | None = None
     source: str | None = field(default=None, compare=False)
@@ -183,6 +184,7 @@ _FLOAT_KEYS = {
     "velocity_error_max": dict(strict_min=True, minimum=0.0, maximum=100.0),
     "sensed_foot_tolerance": dict(minimum=0.0, maximum=10.0),
     "swing_landing_speed": dict(minimum=0.0, maximum=10.0),
+    "landing_leg_margin": dict(minimum=0.0, maximum=10.0),
     "reach_forward": dict(minimum=0.0, maximum=10.0),
     "reach_inward": dict(minimum=0.0, maximum=10.0),
     "reach_outward": dict(minimum=0.0, maximum=10.0),

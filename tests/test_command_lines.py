@@ -210,6 +210,10 @@ ADJUST: dict[str, Adjust] = {
         run_elsewhere("9 s", "tests/test_multibody_terrain.py", seconds=2),
     "bid-wbc run --robot biped3d --scenario box_jump --out /tmp/box":
         run_elsewhere("9 s", "tests/test_multibody_terrain.py", seconds=2),
+    "bid-wbc run --robot biped3d --scenario stairs_up_down":
+        run_elsewhere("14 s", "tests/test_multibody_terrain.py", seconds=2),
+    "bid-wbc run --robot biped3d --scenario stairs_up_down --out /tmp/stairs":
+        run_elsewhere("14 s", "tests/test_multibody_terrain.py", seconds=2),
     "bid-wbc run --robot biped3d --controller biped3d_raibert --speed 2,0 --duration 20": Adjust(
         "its 20 s are tests/test_multibody_raibert.py's run of the same command (the README's "
         "row and docs/raibert.md): 3 s here", extra=("--duration", "3"), seconds=3),
@@ -263,11 +267,9 @@ NOT_RUN = {  # lines of the README and docs/*.md that claim no result, name a co
     "bid-wbc check-robot ROBOT": "robots.md gives the synopsis (its block runs check-robot g1)",
     "bid-wbc run --robot g1 --controller g1_run": (
         FALLS + ": robots.md, the G1 does not run the template's gait yet"),
-    "bid-wbc run --robot biped3d --scenario stairs_up_down --out /tmp/stairs": (
-        FALLS + ": terrain.md, biped3d on terrain: at the top landing, after a lateral "
-        "oscillation that grows on the climb"),
     "bid-wbc run --robot biped3d --scenario hurdles --out /tmp/hurdles": (
-        FALLS + ": terrain.md, biped3d on terrain: after the first hurdle"),
+        "terrain.md, biped3d on terrain: it stumbles over the hurdles, its legs touching them "
+        "(the run is not a row)"),
     "bid-wbc run --robot biped3d --scenario stepping_stones_sole --out /tmp/stones": (
         FALLS + ": terrain.md, biped3d on terrain: on its second stance"),
     "bid-wbc bench": "performance.md names the command of its table (as 'bench --json' below)",

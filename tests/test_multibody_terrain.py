@@ -111,13 +111,23 @@ def test_box_jump_runs():
     assert 0.3 in feet and feet[-1] == 0.0  # on the box and off it again
 
 
-@pytest.mark.parametrize("name", ["box_jump"])
+def test_stairs_up_and_down_run():
+    """``bid-wbc run --robot biped3d --scenario stairs_up_down``: ten 0.1 m steps up, the 2 m
+    landing and ten down at 1.5 m/s, 14 s: status ok, no QP fallback, torques within the URDF's
+    limits, every tread stood on."""
+    result = run("stairs_up_down")
+    assert result.summary["status"] == "ok", result.summary["reason"]
+    mb.assert_no_fallback_and_torques_within_limits(result.log, "biped3d")
+    heights = {round(float(result.log["foot_targets"][a - 1, 0, 2]), 6)
+               for a, _ in mb.stances(result.log)}
+    assert heights >= {round(0.1 * k, 6) for k in range(11)}
+
+
+@pytest.mark.parametrize("name", ["box_jump", "stairs_up_down"])
 def test_every_touch_down_holds_the_whole_sole_on_its_support(name):
     """Every contact point of each stance foot lies on the support planned for it, at least
     2 cm inside its edges (until a fall, tilted past 20 degrees).  (Before the sole's
-    footholds, box_jump landed on the box with two corners 3 cm off its rim.)  On
-    ``stairs_up_down``, which still falls, one touch-down before the fall meets its tread with
-    the sole tilted, a corner 11 cm above it (docs/terrain.md)."""
+    footholds, box_jump landed on the box with two corners 3 cm off its rim.)"""
     result = run(name)
     robot = load_robot("biped3d")
     table = load_scenario(name).terrain.to_table()

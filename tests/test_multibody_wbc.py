@@ -176,6 +176,29 @@ def test_a_landing_speed_lands_the_swing_going_down():
         np.testing.assert_allclose(acc, (plus - 2 * pos + minus) / dt ** 2, atol=2e-3)
 
 
+def test_a_delayed_horizontal_blend_rises_first():
+    """``swing_values(..., delay=d)``: x and y wait until s = d, then follow the blend over the
+    rest of the swing, the height unchanged; the velocity and acceleration are the position's
+    derivatives; lift-off and landing are the paper's."""
+    lift, target = np.array([0.1, 0.2, 0.0]), np.array([0.7, 0.1, 0.3])
+    t_lift, t_land, h, d = 1.0, 1.3, 0.3, 0.3
+
+    def values(t, delay=d):
+        return [np.array(x) for x in swing_values(lift, target, t_lift, t_land, t, h, 0.0, delay)]
+    for t in (t_lift, t_land):
+        np.testing.assert_array_equal(values(t)[0], values(t, 0.0)[0])
+    early = values(t_lift + 0.05)  # s = 0.17 < d: the foot only rises
+    np.testing.assert_array_equal(early[0][:2], lift[:2])
+    assert early[0][2] == values(t_lift + 0.05, 0.0)[0][2] > 0.0
+    assert not early[1][:2].any() and not early[2][:2].any()
+    for t in np.linspace(t_lift + 0.01, t_land - 0.01, 11):
+        pos, vel, acc = values(t)
+        dt = 1e-6
+        plus, minus = values(t + dt)[0], values(t - dt)[0]
+        np.testing.assert_allclose(vel, (plus - minus) / (2 * dt), atol=1e-6)
+        np.testing.assert_allclose(acc, (plus - 2 * pos + minus) / dt ** 2, atol=5e-3)
+
+
 def test_per_phase_weights():
     settings = WbcSettings.from_table({"w_torso": 1.0, "flight": {"w_torso": 0.01},
                                        "stance": {"w_posture": 1e-4}})

@@ -13,6 +13,7 @@ from bid_wbc.errors import ConfigError
 from bid_wbc.run import RunOptions, simulate
 from bid_wbc.scenario import load_scenario, scenario_from_dict
 from bid_wbc.sim.faults import Faults
+from bid_wbc.template.swing import swing_values
 from bid_wbc.terrain import Terrain, terrain_from_table
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -317,6 +318,36 @@ def test_a_foot_short_of_a_box_stays_on_the_floor():
         pytest.approx((3.15, 0.0, 0.3))
     assert boxes.foothold(3.05, 0.0, ahead=forward, prior=(2.5, 0.0)) == \
         pytest.approx((3.15, 0.0, 0.3))
+
+
+def test_a_sole_lifted_next_to_a_rim_rises_before_it_moves():
+    """``swing_shape``: a swing from the floor 0.17 m before a 0.3 m box onto it would need a
+    lift of most of a metre with the paper's spline (the rim is crossed early, where l(s) is
+    small); the later start of the horizontal blend lowers it, and the sole still clears the
+    ground under its path (checked on a fine grid of s, independently of the samples the lift
+    was found on).  On level ground: the paper's spline."""
+    from bid_wbc.template.clearance import swing_lift, swing_shape
+    from bid_wbc.template.swing import swing_position
+
+    box = terrain_from_table({"kind": "boxes", "margin": 0.05,
+                              "box": [{"centre": [4.0, 0.0], "size": [2.0, 1.0], "height": 0.3}]})
+    lift, target, radius, height = np.array([2.83, 0.0, 0.0]), np.array([3.7, 0.0, 0.3]), 0.108, 0.12
+    paper = swing_lift(box, lift, target, height, radius)
+    h, delay = swing_shape(box, lift, target, height, radius)
+    assert paper > 0.6 and delay > 0.0 and h < paper - 0.2
+    for s in np.linspace(0.02, 0.98, 400):
+        x, y, z = swing_values(lift, target, 0.0, 1.0, s, h, 0.0, delay)[0]
+        rim = [box.height(x + radius * np.cos(a), y + radius * np.sin(a))
+               for a in np.linspace(0.0, 2.0 * np.pi, 16)]
+        l = 16.0 * s * s * (1.0 - s) ** 2
+        # between the lift's 24 samples of s the clearance may be short of swing_height l(s):
+        # at least half of it is kept (clearance.TOLERANCE below the ground allowed)
+        assert z >= max(rim) + 0.5 * height * l - 0.011, (s, z, max(rim))
+    flat = terrain_from_table({"kind": "steps", "steps": [[10.0, 11.0, 0.1]]})
+    assert swing_shape(flat, lift, np.array([3.4, 0.0, 0.0]), height, radius) == (height, 0.0)
+    np.testing.assert_array_equal(
+        swing_position(lift, target, 0.0, 1.0, 0.4, h),
+        swing_values(lift, target, 0.0, 1.0, 0.4, h, 0.0, 0.0)[0])
 
 
 def _stance_inputs():

@@ -54,7 +54,8 @@ def plan_on_terrain(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, 
                     foot: np.ndarray | None = None, speed: float = 0.0,
                     prefer: bool = False, ahead: bool = False,
                     reach: FootholdFn | None = None,
-                    prior: tuple[float, float] | None = None) -> StancePlan:
+                    prior: tuple[float, float] | None = None,
+                    near_foot: FootholdFn | None = None) -> StancePlan:
     """Plan a stance on ``terrain`` (module docstring).
 
     ``z_stance`` [m]: the ground under the foot (a guess for a previewed stance, refined from its
@@ -65,7 +66,10 @@ def plan_on_terrain(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, 
     of height ``z_stance`` (makes a prediction that flips between two sides consistent);
     ``ahead``: a foot target at an edge takes the side ahead along the touch-down velocity
     (a robot's sole, whose wide edge band would otherwise send every other foot back onto the
-    tread it left, :meth:`Terrain.foothold`).
+    tread it left, :meth:`Terrain.foothold`); ``reach``: the leg's reach, applied to a mean CMP
+    before the terrain's foothold; ``prior`` (x, y): the foot before this stance's
+    (:meth:`Terrain.foothold`); ``near_foot``: with ``foot``, where the mean CMP may lie around
+    the measured foot (default: on it).
     """
     if terrain.kind == "stones":
         return plan_on_stones(params, nodes, terrain, leg, t_start, pos_td, vel_td, speed, foot)
@@ -75,6 +79,8 @@ def plan_on_terrain(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, 
         z_stance = float(foot[2])
 
         def foothold(cmp):
+            if near_foot is not None:
+                return near_foot(cmp)
             return fixed
     else:
         side = z_stance if prefer else None

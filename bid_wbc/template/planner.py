@@ -30,7 +30,7 @@ import numpy as np
 from ..config import TemplateParams
 from ..errors import ConfigError, NoPlanError
 from ..floats import new_named_tuple as _new
-from .clearance import swing_lift
+from .clearance import swing_lift, swing_shape
 from .flight import predict_touchdown, touchdown_height
 from .ground import plan_on_terrain
 from .horizontal import CmpNodes
@@ -154,23 +154,25 @@ class BidPlanner:
         yaw = self.joystick.yaw
         return np.array((-half * np.sin(yaw), half * np.cos(yaw), 0.0))
 
-    def _lift_height(self, leg: int, target: np.ndarray) -> float:
-        """Lift of the swing spline [m]: ``swing_height`` for a foot that lifted off the floor
-        (within 1 cm of it), none for a foot that starts in the air (a multibody robot dropped
-        from its apex).  On terrain the foot lifted off the ground and clears the height
-        difference to its target as well: ``swing_height + |z_target - z_lift|``; a sole, and on
-        terrain with obstacles the massless foot, clears the ground under its path
-        (:func:`swing_lift`)."""
+    def _swing_shape(self, leg: int, target: np.ndarray) -> tuple[float, float]:
+        """Lift h [m] of the swing spline and the start d of its horizontal blend
+        (:func:`~bid_wbc.template.swing.swing_values`): ``swing_height`` for a foot that lifted
+        off the floor (within 1 cm of it), none for a foot that starts in the air (a multibody
+        robot dropped from its apex), d = 0.  On terrain the foot lifted off the ground and
+        clears the height difference to its target as well: ``swing_height + |z_target -
+        z_lift|``; a sole, and on terrain with obstacles the massless foot, clears the ground
+        under its path (:func:`swing_lift`), a sole rising first where a rim lies near its
+        lift-off (:func:`swing_shape`)."""
         if self.sole is not None:
-            return swing_lift(self.terrain, self.lift_pos[leg], target, self.params.swing_height,
-                              self.sole.radius)
+            return swing_shape(self.terrain, self.lift_pos[leg], target,
+                               self.params.swing_height, self.sole.radius)
         if self.terrain is not None:
             if self.terrain.obstacles:  # the massless foot clears what lies under its path
                 return swing_lift(self.terrain, self.lift_pos[leg], target,
-                                  self.params.swing_height, 0.0)
-            return self.params.swing_height + abs(float(target[2]) - self.lift_pos[leg, 2])
+                                  self.params.swing_height, 0.0), 0.0
+            return self.params.swing_height + abs(float(target[2]) - self.lift_pos[leg, 2]), 0.0
         on_floor = self.lift_pos[leg, 2] <= self.params.z_floor + 0.01
-        return self.params.swing_height if on_floor else 0.0
+        return (self.params.swing_height if on_floor else 0.0), 0.0
 
     def _target(self, t_now: float):
         joystick, sway = self.joystick, self.sway
@@ -187,12 +189,15 @@ class BidPlanner:
             return self._plan_flat(leg, t_start, pos, vel, t_now, foot)
         reach = None if foot is not None or self.reach is None else \
             self._foothold(leg, pos, vel, None, t_start - t_now, self.params.stance_time)
+        near_foot = None if foot is None or self.params.sensed_foot_tolerance is None else \
+            self._foothold(leg, pos, vel, foot, 0.0, self.params.stance_time)
         return plan_on_terrain(self.params, self.nodes, self.terrain, leg, t_start, pos, vel,
                                self._target(t_now), z_ground, z_next, foot,
                                float(np.hypot(*self.joystick.vel)), prefer,
                                ahead=self.sole is not None, reach=reach,
                                prior=None if prior is None else (float(prior[0]),
-                                                                 float(prior[1])))
+                                                                 float(prior[1])),
+                               near_foot=near_foot)
 
     def _plan_flat(self, leg: int, t_start: float, pos: np.ndarray, vel: np.ndarray,
                    t_now: float, foot: np.ndarray | None = None) -> StancePlan:
@@ -420,18 +425,20 @@ class BidPlanner:
                     foot_refs[leg], foot_vel[leg], foot_acc[leg] = swing_state(
                         self.lift_pos[leg], first.foot + self._foot_offset(leg),
                         self.lift_time[leg], first.t_start, t,
-                        self._lift_height(leg, first.foot))
+                        self._swing_shape(leg, first.foot)[0])
             stance_legs = (LEFT, RIGHT) if stance is not None else ()
         else:
             # on terrain the swing meets its ground with a downward speed (swing.py)
             landing_speed = 0.0 if terrain is None else p.swing_landing_speed
+            margin = None if terrain is None else p.landing_leg_margin
             for plan in (first, second):
                 leg = plan.leg
                 if stance is not None and leg == stance.leg:
                     continue
+                lift, delay = self._swing_shape(leg, plan.foot)
                 foot_refs[leg], vel, acc = swing_values(
                     self.lift_pos[leg], plan.foot, float(self.lift_time[leg]), plan.t_start, t,
-                    self._lift_height(leg, plan.foot), landing_speed)
+                    lift, landing_speed, delay)
                 if vel is not None:  # else the foot rests: zero velocity and acceleration
                     foot_vel[leg], foot_acc[leg] = vel, acc
                 if feet is not None and stance is None and plan is first \
@@ -440,6 +447,14 @@ class BidPlanner:
                     # foot that lags); the leg keeps its touch-down length and the foot reaches
                     # down with the falling CoM until it touches
                     foot_refs[leg, 2] -= self._td_height - z
+                if margin is not None and stance is None and plan is first:
+                    # early: the landing foot no further below the CoM than its touch-down
+                    # length and the margin, falling with the CoM
+                    low = z - p.touchdown_height - margin
+                    if foot_refs[leg, 2] < low:
+                        foot_refs[leg, 2] = low
+                        foot_vel[leg, 2] = zdot
+                        foot_acc[leg, 2] = -p.gravity
             if stance is not None:
                 foot_refs[stance.leg] = stance.foot
             stance_legs = (stance.leg,) if stance is not None else ()
