@@ -184,7 +184,7 @@ def test_a_delayed_horizontal_blend_rises_first():
     t_lift, t_land, h, d = 1.0, 1.3, 0.3, 0.3
 
     def values(t, delay=d):
-        return [np.array(x) for x in swing_values(lift, target, t_lift, t_land, t, h, 0.0, delay)]
+        return [np.array(x) for x in swing_values(lift, target, t_lift, t_land, t, h, 0.0, (delay, 1.0))]
     for t in (t_lift, t_land):
         np.testing.assert_array_equal(values(t)[0], values(t, 0.0)[0])
     early = values(t_lift + 0.05)  # s = 0.17 < d: the foot only rises
@@ -197,6 +197,16 @@ def test_a_delayed_horizontal_blend_rises_first():
         plus, minus = values(t + dt)[0], values(t - dt)[0]
         np.testing.assert_allclose(vel, (plus - minus) / (2 * dt), atol=1e-6)
         np.testing.assert_allclose(acc, (plus - 2 * pos + minus) / dt ** 2, atol=5e-3)
+    # a window ending early: over the target before it comes down
+    late = [np.array(x) for x in swing_values(lift, target, t_lift, t_land, t_lift + 0.25, h,
+                                              0.0, (0.0, 0.7))]
+    np.testing.assert_array_equal(late[0][:2], target[:2])
+    assert not late[1][:2].any() and late[1][2] < 0.0
+    for t in np.linspace(t_lift + 0.01, t_land - 0.01, 11):
+        def pos_at(tt):
+            return np.array(swing_values(lift, target, t_lift, t_land, tt, h, 0.0, (0.0, 0.7))[0])
+        vel = np.array(swing_values(lift, target, t_lift, t_land, t, h, 0.0, (0.0, 0.7))[1])
+        np.testing.assert_allclose(vel, (pos_at(t + 1e-6) - pos_at(t - 1e-6)) / 2e-6, atol=1e-6)
 
 
 def test_per_phase_weights():

@@ -36,20 +36,21 @@ _ANGLES = np.linspace(0.0, 2.0 * np.pi, _RING, endpoint=False)
 _DISC = np.vstack((np.zeros((1, 2)), np.column_stack((np.cos(_ANGLES), np.sin(_ANGLES)))))
 
 
-def _horizontal_blend(delay: float) -> np.ndarray:
-    """The horizontal blend b(u) at the samples of s, its start delayed to s = ``delay``."""
-    if not delay:
+def _horizontal_blend(window: tuple[float, float]) -> np.ndarray:
+    """The horizontal blend b(u) at the samples of s, run over the ``window`` (a, e) of s."""
+    start, end = window
+    if not start and end == 1.0:
         return _BLEND
-    u = np.clip((_S - delay) / (1.0 - delay), 0.0, 1.0)
+    u = np.clip((_S - start) / (end - start), 0.0, 1.0)
     return u ** 3 * (10.0 + u * (-15.0 + 6.0 * u))
 
 
 def ground_under_path(terrain, lift_pos: np.ndarray, target: np.ndarray,
-                      radius: float, delay: float = 0.0) -> np.ndarray:
+                      radius: float, window: tuple[float, float] = (0.0, 1.0)) -> np.ndarray:
     """G(s) [m]: the highest ground under the sole (centre and ``radius`` [m] rim) at each
-    sample of s, the foot frame on the blend from ``lift_pos`` to ``target`` (x, y) [m]
-    (started at s = ``delay``, :func:`~bid_wbc.template.swing.horizontal_time`)."""
-    blend = _horizontal_blend(delay)
+    sample of s, the foot frame on the blend from ``lift_pos`` to ``target`` (x, y) [m], run over
+    the ``window`` of s (:func:`~bid_wbc.template.swing.horizontal_time`)."""
+    blend = _horizontal_blend(window)
     x = lift_pos[0] + (target[0] - lift_pos[0]) * blend
     y = lift_pos[1] + (target[1] - lift_pos[1]) * blend
     px = x[:, None] + radius * _DISC[None, :, 0]
@@ -58,37 +59,43 @@ def ground_under_path(terrain, lift_pos: np.ndarray, target: np.ndarray,
 
 
 def swing_lift(terrain, lift_pos: np.ndarray, target: np.ndarray, swing_height: float,
-               radius: float, delay: float = 0.0) -> float:
+               radius: float, window: tuple[float, float] = (0.0, 1.0)) -> float:
     """The lift h [m] of the swing spline from ``lift_pos`` to ``target`` (3,) [m] that keeps
     the sole (``radius`` [m]) ``swing_height`` l(s) above the ground (module docstring), its
-    horizontal blend started at s = ``delay``."""
-    ground = ground_under_path(terrain, lift_pos, target, radius, delay)
+    horizontal blend run over the ``window`` of s."""
+    ground = ground_under_path(terrain, lift_pos, target, radius, window)
     base = lift_pos[2] + (target[2] - lift_pos[2]) * _BLEND
     need = float(np.max((ground - base - TOLERANCE) / _LIFT))
     if terrain.obstacles:
-        need = max(need, obstacle_lift(terrain.obstacles, lift_pos, target, radius, delay))
+        need = max(need, obstacle_lift(terrain.obstacles, lift_pos, target, radius, window))
     return swing_height + max(need, 0.0)
 
 
-DELAYS = (0.0, 0.15, 0.3)
-"""The starts of the horizontal blend :func:`swing_shape` chooses from."""
+WINDOWS = ((0.0, 1.0), (0.15, 1.0), (0.3, 1.0))
+"""The windows of s over which :func:`swing_shape` may run the horizontal blend: the foot may
+rise first.  Windows ending before s = 1 (the foot moving before it comes down) made
+biped3d's stairs fall at 10.2 s and its hurdles at 3.9 s (a heel on the first hurdle)."""
 LIFT_GAIN = 0.05
-"""A later start of the horizontal blend is taken when it lowers the lift by more than this [m]."""
+"""Another window is taken when it lowers the lift by more than this [m]."""
 
 
 def swing_shape(terrain, lift_pos: np.ndarray, target: np.ndarray, swing_height: float,
-                radius: float) -> tuple[float, float]:
-    """The lift h [m] and the start d of the horizontal blend of a swing over terrain: of
-    :data:`DELAYS`, the one with the least :func:`swing_lift`, a later one only where it
-    lowers the lift by more than :data:`LIFT_GAIN`.  A swing whose path crosses a rim near its
-    lift-off, where l(s) is small, would otherwise fling its foot up by most of a metre: the
-    foot rises first and then moves (on the flat and on most steps d = 0, the paper's spline)."""
-    best_h, best_d = swing_lift(terrain, lift_pos, target, swing_height, radius), 0.0
-    for delay in DELAYS[1:]:
-        h = swing_lift(terrain, lift_pos, target, swing_height, radius, delay)
+                radius: float) -> tuple[float, tuple[float, float]]:
+    """The lift h [m] and the window of s of the horizontal blend of a swing over terrain: of
+    :data:`WINDOWS`, the one with the least :func:`swing_lift`, another than the paper's (0, 1)
+    only where it lowers the lift by more than :data:`LIFT_GAIN`.  A path that crosses a rim
+    next to the lift-off, where l(s) is small, would otherwise fling the foot up by most of a
+    metre: the foot rises before it moves.  Where
+    the paper's spline needs no more than ``swing_height`` (the flat, most steps) it is kept
+    without trying the others."""
+    best_h, best = swing_lift(terrain, lift_pos, target, swing_height, radius), WINDOWS[0]
+    if best_h <= swing_height + LIFT_GAIN:
+        return best_h, best
+    for window in WINDOWS[1:]:
+        h = swing_lift(terrain, lift_pos, target, swing_height, radius, window)
         if h < best_h - LIFT_GAIN:
-            best_h, best_d = h, delay
-    return best_h, best_d
+            best_h, best = h, window
+    return best_h, best
 
 
 def inverse_blend(beta: float) -> float:
@@ -105,7 +112,7 @@ def inverse_blend(beta: float) -> float:
 
 
 def obstacle_lift(obstacles, lift_pos: np.ndarray, target: np.ndarray, radius: float,
-                  delay: float = 0.0) -> float:
+                  window: tuple[float, float] = (0.0, 1.0)) -> float:
     """The least h - swing_height [m] for which the sole (``radius`` [m]) is above the top of
     every obstacle (rectangles, :attr:`~bid_wbc.terrain.Terrain.obstacles`) where its path
     enters and leaves it: the samples of :func:`ground_under_path` may fall either side of a
@@ -128,7 +135,7 @@ def obstacle_lift(obstacles, lift_pos: np.ndarray, target: np.ndarray, radius: f
         if lo > hi:
             continue
         for beta in (lo, hi):
-            s = delay + (1.0 - delay) * inverse_blend(beta)
+            s = window[0] + (window[1] - window[0]) * inverse_blend(beta)
             lift = 16.0 * s * s * (1.0 - s) * (1.0 - s)
             if lift > 1e-6:
                 need = max(need, (patch.height - (z0 + (z1 - z0) * beta)) / lift)

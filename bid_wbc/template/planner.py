@@ -46,6 +46,8 @@ from .timing import StanceTiming
 
 
 _FLIGHT, _STANCE = Phase.FLIGHT, Phase.STANCE
+_PAPER_WINDOW = (0.0, 1.0)
+"""The swing's horizontal blend over the whole swing (the paper's spline)."""
 _KEPT_PLANS = 8
 """Most stance plans :meth:`BidPlanner._plan_flat` keeps (the previews of one stance tick are
 two)."""
@@ -154,25 +156,26 @@ class BidPlanner:
         yaw = self.joystick.yaw
         return np.array((-half * np.sin(yaw), half * np.cos(yaw), 0.0))
 
-    def _swing_shape(self, leg: int, target: np.ndarray) -> tuple[float, float]:
-        """Lift h [m] of the swing spline and the start d of its horizontal blend
+    def _swing_shape(self, leg: int, target: np.ndarray) -> tuple[float, tuple[float, float]]:
+        """Lift h [m] of the swing spline and the window of s of its horizontal blend
         (:func:`~bid_wbc.template.swing.swing_values`): ``swing_height`` for a foot that lifted
         off the floor (within 1 cm of it), none for a foot that starts in the air (a multibody
-        robot dropped from its apex), d = 0.  On terrain the foot lifted off the ground and
+        robot dropped from its apex), the paper's window (0, 1).  On terrain the foot lifted off the ground and
         clears the height difference to its target as well: ``swing_height + |z_target -
         z_lift|``; a sole, and on terrain with obstacles the massless foot, clears the ground
-        under its path (:func:`swing_lift`), a sole rising first where a rim lies near its
-        lift-off (:func:`swing_shape`)."""
+        under its path (:func:`swing_lift`), a sole rising first or coming down last where a rim
+        lies near its lift-off or its target (:func:`swing_shape`)."""
         if self.sole is not None:
             return swing_shape(self.terrain, self.lift_pos[leg], target,
                                self.params.swing_height, self.sole.radius)
         if self.terrain is not None:
             if self.terrain.obstacles:  # the massless foot clears what lies under its path
                 return swing_lift(self.terrain, self.lift_pos[leg], target,
-                                  self.params.swing_height, 0.0), 0.0
-            return self.params.swing_height + abs(float(target[2]) - self.lift_pos[leg, 2]), 0.0
+                                  self.params.swing_height, 0.0), _PAPER_WINDOW
+            return (self.params.swing_height + abs(float(target[2]) - self.lift_pos[leg, 2]),
+                    _PAPER_WINDOW)
         on_floor = self.lift_pos[leg, 2] <= self.params.z_floor + 0.01
-        return (self.params.swing_height if on_floor else 0.0), 0.0
+        return (self.params.swing_height if on_floor else 0.0), _PAPER_WINDOW
 
     def _target(self, t_now: float):
         joystick, sway = self.joystick, self.sway
@@ -435,10 +438,10 @@ class BidPlanner:
                 leg = plan.leg
                 if stance is not None and leg == stance.leg:
                     continue
-                lift, delay = self._swing_shape(leg, plan.foot)
+                lift, window = self._swing_shape(leg, plan.foot)
                 foot_refs[leg], vel, acc = swing_values(
                     self.lift_pos[leg], plan.foot, float(self.lift_time[leg]), plan.t_start, t,
-                    lift, landing_speed, delay)
+                    lift, landing_speed, window)
                 if vel is not None:  # else the foot rests: zero velocity and acceleration
                     foot_vel[leg], foot_acc[leg] = vel, acc
                 if feet is not None and stance is None and plan is first \

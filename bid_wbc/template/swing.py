@@ -13,9 +13,10 @@ landing with velocity -V.  The paper's spline meets the ground with zero vertica
 that the last tens of milliseconds of a swing lie within millimetres of the ground and a foot
 that tracks a centimetre low touches down that much earlier, with the CoM higher than planned.
 
-A delay d in [0, 1) starts the horizontal blend at s = d (it runs over the rest of the swing,
-:func:`horizontal_time`): the foot rises before it moves, for a swing that lifts off next to a
-rim it must clear (:func:`bid_wbc.template.clearance.swing_shape`).
+A window [a, e] of s (0 <= a < e <= 1) runs the horizontal blend between s = a and s = e
+(:func:`horizontal_time`): with a > 0 the foot rises before it moves (a swing that lifts off
+next to a rim it must clear, :func:`bid_wbc.template.clearance.swing_shape`), with e < 1 it
+moves before it comes down.
 """
 from __future__ import annotations
 
@@ -49,13 +50,14 @@ def swing_state(lift_pos: np.ndarray, target: np.ndarray, t_lift: float, t_land:
 
 
 def swing_values(lift_pos, target, t_lift: float, t_land: float, t: float,
-                 lift_height: float, landing_speed: float = 0.0, delay: float = 0.0
+                 lift_height: float, landing_speed: float = 0.0,
+                 window: tuple[float, float] = (0.0, 1.0)
                  ) -> tuple[tuple, tuple | None, tuple | None]:
     """:func:`swing_state` as three tuples of floats (x, y, z), for a caller that writes them
     into its own arrays; the velocity and acceleration are None (zero) when the foot rests.
-    ``landing_speed`` V [m/s]: the landing term of the module docstring (0: none); ``delay``
-    d in [0, 1): the horizontal blend starts at s = d (:func:`horizontal_time`), so that the
-    foot rises before it moves (0: the paper's spline)."""
+    ``landing_speed`` V [m/s]: the landing term of the module docstring (0: none);
+    ``window`` (a, e): the horizontal blend runs from s = a to s = e (:func:`horizontal_time`;
+    (0, 1): the paper's spline)."""
     duration = t_land - t_lift
     raw = 1.0 if duration <= 0.0 else (t - t_lift) / duration
     s = min(max(raw, 0.0), 1.0)
@@ -75,13 +77,15 @@ def swing_values(lift_pos, target, t_lift: float, t_land: float, t: float,
     dd_lift = 32.0 * lift_height * (1.0 - 6.0 * s + 6.0 * s * s) * rate * rate
     dx, dy, dz = x1 - x0, y1 - y0, z1 - z0
     d_xy, dd_xy = d_blend, dd_blend
-    if delay:
-        u, rate_u = horizontal_time(s, delay), rate / (1.0 - delay)
+    start, end = window
+    if start or end != 1.0:
+        u, rate_u = horizontal_time(s, window), rate / (end - start)
         v = 1.0 - u
         blend_xy = u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
         position = (x0 + dx * blend_xy, y0 + dy * blend_xy, position[2])
-        d_xy = 30.0 * u * u * v * v * rate_u if s > delay else 0.0
-        dd_xy = 60.0 * u * v * (1.0 - 2.0 * u) * rate_u * rate_u if s > delay else 0.0
+        moving = start < s < end
+        d_xy = 30.0 * u * u * v * v * rate_u if moving else 0.0
+        dd_xy = 60.0 * u * v * (1.0 - 2.0 * u) * rate_u * rate_u if moving else 0.0
     velocity = (dx * d_xy, dy * d_xy, dz * d_blend + d_lift)
     acceleration = (dx * dd_xy, dy * dd_xy, dz * dd_blend + dd_lift)
     if landing_speed:
@@ -92,10 +96,11 @@ def swing_values(lift_pos, target, t_lift: float, t_land: float, t: float,
     return position, velocity, acceleration
 
 
-def horizontal_time(s: float, delay: float) -> float:
-    """The normalised time u = (s - d) / (1 - d), clipped to [0, 1], of a horizontal blend
-    that starts at s = d = ``delay`` in [0, 1)."""
-    return min(max((s - delay) / (1.0 - delay), 0.0), 1.0)
+def horizontal_time(s: float, window: tuple[float, float]) -> float:
+    """The normalised time u = (s - a) / (e - a), clipped to [0, 1], of a horizontal blend
+    that runs over the ``window`` (a, e) of the swing time s."""
+    start, end = window
+    return min(max((s - start) / (end - start), 0.0), 1.0)
 
 
 def landing_term(s: float, duration: float, speed: float) -> tuple[float, float, float]:
