@@ -3,7 +3,8 @@ steering, phase machine, swing splines and the planner facade."""
 from .flight import FlightPrediction, predict_touchdown, time_to_apex, time_to_touchdown, touchdown_height
 from .horizontal import CmpNodes, HorizontalPlan, cmp_trajectory, plan_horizontal
 from .phase import Phase, PhaseMachine, other_leg
-from .planner import BidPlanner, TemplateOutput, planned_path
+from .path import planned_path
+from .planner import BidPlanner, TemplateOutput
 from .stance import StancePlan, plan_stance
 from .steering import LEFT, RIGHT, Joystick, sway_sign
 from .swing import swing_position, swing_state
