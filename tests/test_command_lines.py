@@ -206,6 +206,8 @@ ADJUST: dict[str, Adjust] = {
         run_elsewhere("15 s", "tests/test_multibody_running.py", seconds=2),
     "bid-wbc run --robot biped3d --scenario slalom":
         run_elsewhere("12 s", "tests/test_multibody_running.py", seconds=2),
+    "bid-wbc run --robot g1 --controller g1_run --speed 1,0 --duration 20":
+        run_elsewhere("20 s", "tests/test_robots_external_hopping.py", seconds=4),
     "bid-wbc run --robot biped3d --scenario box_jump":
         run_elsewhere("9 s", "tests/test_multibody_terrain.py", seconds=2),
     "bid-wbc run --robot biped3d --scenario box_jump --out /tmp/box":
@@ -265,8 +267,6 @@ NOT_RUN = {  # lines of the README and docs/*.md that claim no result, name a co
     "bid-wbc sweep": "robustness.md names the command; its block holds the lines",
     "bid-wbc sweep-report": "robustness.md names the command; its block holds the lines",
     "bid-wbc check-robot ROBOT": "robots.md gives the synopsis (its block runs check-robot g1)",
-    "bid-wbc run --robot g1 --controller g1_run": (
-        FALLS + ": robots.md, the G1 does not run the template's gait yet"),
     "bid-wbc run --robot biped3d --scenario hurdles --out /tmp/hurdles": (
         "terrain.md, biped3d on terrain: it stumbles over the hurdles, its legs touching them "
         "(the run is not a row)"),

@@ -6,6 +6,7 @@ from __future__ import annotations
 import functools
 
 import numpy as np
+import pytest
 
 import mb_measure as mm
 from bid_wbc.robot import load_robot
@@ -77,3 +78,46 @@ def test_bolt_runs_on_alternating_legs():
     assert np.all(log["qp_status"] != 2)
     check_torques(log, "bolt")
     assert abs(mm.mean_speed_last(log, 10.0) - 0.5) < 0.15 * 0.5
+
+
+G1_RUN = "bid-wbc run --robot g1 --controller g1_run --speed 1,0"
+
+
+def _g1_run(tmp_path, extra: str):
+    """The log of ``G1_RUN + extra`` typed on the command line."""
+    import shlex
+
+    from bid_wbc.cli import main
+    from bid_wbc.log import load_log
+
+    out = tmp_path / "run"
+    argv = shlex.split(G1_RUN + extra)[1:] + ["--out", str(out), "--quiet"]
+    assert main(argv) == 0, (out / "summary.json").read_text()
+    return load_log(out / "log.npz")
+
+
+def test_g1_runs_on_alternating_legs(tmp_path):
+    """``bid-wbc run --robot g1 --controller g1_run --speed 1,0 --duration 20`` from standing
+    (controllers/g1_run.toml: tune's alternating controller with the overrides of
+    controllers/overrides/g1_run.toml): no fall, one foot on the ground in each stance, left and
+    right in turn, the last 10 s' mean speed within 10 % of 1 m/s, slip < 1.5 cm, no QP
+    fallback, torques within the URDF's limits.  (Not yet the G1's running row: its touch-down
+    CoM is 8 cm behind the template's target on average and the torso tilts 10.5 degrees,
+    docs/robots.md.)"""
+    log = _g1_run(tmp_path, " --duration 20")
+    assert len(mm.stances(log)) >= 60
+    mm.assert_one_foot_each_stance_alternating(log)
+    assert abs(mm.mean_speed_last(log, 10.0) - 1.0) < 0.1
+    assert max(mm.slips(log, skip=2)) < 0.015
+    assert np.all(log["qp_status"] != 2)
+    check_torques(log, "g1")
+
+
+def test_g1_running_takes_a_lateral_push(tmp_path):
+    """``bid-wbc run --robot g1 --controller g1_run --speed 1,0 --push 0,50,0@8:8.2`` (the
+    default 12 s): no fall, no QP fallback, torques within the URDF's limits."""
+    log = _g1_run(tmp_path, " --push 0,50,0@8:8.2")
+    assert float(log["t"][-1]) > 11.99
+    assert float(np.abs(log["f_ext"][:, 1]).max()) == pytest.approx(50.0)  # the push is applied
+    assert np.all(log["qp_status"] != 2)
+    check_torques(log, "g1")

@@ -108,21 +108,22 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, field):
 
 
 # ----------------------------------------------------------------- shipped = tune + overrides
-@pytest.mark.parametrize("robot, gait", [("g1", "two_feet"), ("bolt", "alternating"),
-                                         ("biped3d_point", "alternating")])
+@pytest.mark.parametrize("robot, gait, name", [
+    ("g1", "two_feet", "g1"), ("g1", "alternating", "g1_run"), ("bolt", "alternating", "bolt"),
+    ("biped3d_point", "alternating", "biped3d_point")])
 def test_shipped_controller_is_tune_plus_its_overrides(tmp_path, monkeypatch, capsys, robot,
-                                                       gait):
-    """controllers/<robot>.toml is exactly what tune writes with the shipped overrides
-    controllers/overrides/<robot>.toml (the command of its header, from any folder)."""
-    shipped = data_dir("controllers") / f"{robot}.toml"
+                                                       gait, name):
+    """controllers/<name>.toml is exactly what tune writes for ``robot`` with the shipped
+    overrides controllers/overrides/<name>.toml (the command of its header, from any folder)."""
+    shipped = data_dir("controllers") / f"{name}.toml"
     monkeypatch.chdir(tmp_path)
-    out = tmp_path / f"{robot}.toml"
-    assert main(["tune", robot, "--gait", gait, "--overrides", robot, "--out", str(out)]) == 0
+    out = tmp_path / f"{name}.toml"
+    assert main(["tune", robot, "--gait", gait, "--overrides", name, "--out", str(out)]) == 0
     assert out.read_text() == shipped.read_text(), \
-        f"regenerate: bid-wbc tune {robot} --gait {gait} --overrides {robot} --out {shipped}"
-    command = f"bid-wbc tune {robot} --gait {gait} --overrides {robot} --out"
-    assert command in (data_dir("overrides") / f"{robot}.toml").read_text()
-    items = tomllib.loads((data_dir("overrides") / f"{robot}.toml").read_text())
+        f"regenerate: bid-wbc tune {robot} --gait {gait} --overrides {name} --out {shipped}"
+    command = f"bid-wbc tune {robot} --gait {gait} --overrides {name} --out"
+    assert command in (data_dir("overrides") / f"{name}.toml").read_text()
+    items = tomllib.loads((data_dir("overrides") / f"{name}.toml").read_text())
     controller = load_controller(out)
     for item in items["override"]:
         table, key = item["key"].rsplit(".", 1)
