@@ -208,14 +208,10 @@ ADJUST: dict[str, Adjust] = {
         run_elsewhere("12 s", "tests/test_multibody_running.py", seconds=2),
     "bid-wbc run --robot g1 --controller g1_run --speed 1,0 --duration 20":
         run_elsewhere("20 s", "tests/test_robots_external_hopping.py", seconds=4),
-    "bid-wbc run --robot biped3d --scenario box_jump":
-        run_elsewhere("9 s", "tests/test_multibody_terrain.py", seconds=2),
-    "bid-wbc run --robot biped3d --scenario box_jump --out /tmp/box":
-        run_elsewhere("9 s", "tests/test_multibody_terrain.py", seconds=2),
-    "bid-wbc run --robot biped3d --scenario stairs_up_down":
-        run_elsewhere("14 s", "tests/test_multibody_terrain.py", seconds=2),
-    "bid-wbc run --robot biped3d --scenario stairs_up_down --out /tmp/stairs":
-        run_elsewhere("14 s", "tests/test_multibody_terrain.py", seconds=2),
+    **{f"bid-wbc run --robot biped3d --scenario {name}{out}":
+       run_elsewhere(length, "tests/test_multibody_terrain.py", seconds=2)
+       for name, length, folder in (("box_jump", "9 s", "box"), ("stairs_up_down", "14 s", "stairs"))
+       for out in ("", f" --out /tmp/{folder}")},
     "bid-wbc run --robot biped3d --controller biped3d_raibert --speed 2,0 --duration 20": Adjust(
         "its 20 s are tests/test_multibody_raibert.py's run of the same command (the README's "
         "row and docs/raibert.md): 3 s here", extra=("--duration", "3"), seconds=3),

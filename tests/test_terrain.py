@@ -288,20 +288,16 @@ def test_a_foot_on_each_step_in_turn():
     steps = terrain_from_table({"kind": "steps", "margin": 0.1,
                                 "steps": [[1.0, 1.6, 0.1], [1.6, 2.2, 0.2], [2.2, 2.8, 0.3]]})
     forward, backward = (1.0, 0.0), (-1.0, 0.0)
-    assert steps.foothold(1.55, 0.0, ahead=forward) == pytest.approx((1.7, 0.0, 0.2))
-    # the prior foot on the floor before the steps: the first step (behind the band) is new
-    assert steps.foothold(1.55, 0.0, ahead=forward, prior=(0.8, 0.0)) == \
-        pytest.approx((1.5, 0.0, 0.1))
-    # the prior foot on the first step: on to the second
-    assert steps.foothold(1.55, 0.0, ahead=forward, prior=(1.2, 0.0)) == \
-        pytest.approx((1.7, 0.0, 0.2))
-    # down: from the third step past the band between the second and the first
-    assert steps.foothold(1.62, 0.0, ahead=backward, prior=(2.5, 0.0)) == \
-        pytest.approx((1.7, 0.0, 0.2))
-    assert steps.foothold(1.62, 0.0, ahead=backward, prior=(1.9, 0.0)) == \
-        pytest.approx((1.5, 0.0, 0.1))
-    # outside every band the foothold is the point itself, whatever the prior foot
-    assert steps.foothold(1.9, 0.0, ahead=forward, prior=(0.0, 0.0)) == (1.9, 0.0, 0.2)
+    cases = [  # (x, travel, prior foot, foothold)
+        (1.55, forward, None, (1.7, 0.0, 0.2)),
+        (1.55, forward, (0.8, 0.0), (1.5, 0.0, 0.1)),    # prior on the floor: the first step
+        (1.55, forward, (1.2, 0.0), (1.7, 0.0, 0.2)),    # prior on the first: on to the second
+        (1.62, backward, (2.5, 0.0), (1.7, 0.0, 0.2)),   # down from the third: the second
+        (1.62, backward, (1.9, 0.0), (1.5, 0.0, 0.1)),   # prior on the second: the first
+        (1.9, forward, (0.0, 0.0), (1.9, 0.0, 0.2)),     # outside every band: the point itself
+    ]
+    for x, travel, prior, expected in cases:
+        assert steps.foothold(x, 0.0, ahead=travel, prior=prior) == pytest.approx(expected)
 
 
 def test_a_foot_short_of_a_box_stays_on_the_floor():
@@ -310,14 +306,14 @@ def test_a_foot_short_of_a_box_stays_on_the_floor():
     boxes = terrain_from_table({"kind": "boxes", "margin": 0.15,
                                 "box": [{"centre": [3.5, 0.0], "size": [1.0, 1.0], "height": 0.3}]})
     forward = (1.0, 0.0)
-    assert boxes.foothold(2.95, 0.0, ahead=forward) == pytest.approx((3.15, 0.0, 0.3))
-    assert boxes.foothold(2.95, 0.0, ahead=forward, prior=(2.5, 0.0)) == \
-        pytest.approx((2.85, 0.0, 0.0))
-    # the floor side would lie behind the prior foot: onto the box
-    assert boxes.foothold(2.95, 0.0, ahead=forward, prior=(2.9, 0.0)) == \
-        pytest.approx((3.15, 0.0, 0.3))
-    assert boxes.foothold(3.05, 0.0, ahead=forward, prior=(2.5, 0.0)) == \
-        pytest.approx((3.15, 0.0, 0.3))
+    cases = [  # (x, prior foot, foothold)
+        (2.95, None, (3.15, 0.0, 0.3)),
+        (2.95, (2.5, 0.0), (2.85, 0.0, 0.0)),   # the floor side lies ahead of the prior foot
+        (2.95, (2.9, 0.0), (3.15, 0.0, 0.3)),   # it would lie behind it: onto the box
+        (3.05, (2.5, 0.0), (3.15, 0.0, 0.3)),   # on the box side of the rim already
+    ]
+    for x, prior, expected in cases:
+        assert boxes.foothold(x, 0.0, ahead=forward, prior=prior) == pytest.approx(expected)
 
 
 def test_a_sole_lifted_next_to_a_rim_rises_before_it_moves():
