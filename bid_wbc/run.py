@@ -19,6 +19,7 @@ import numpy as np
 from .assembly import build_run
 from .config import GAITS, ControllerConfig, load_controller
 from .errors import BidError, ConfigError, NoPlanError
+from .floats import floats
 from .log import save_log
 from .log_writer import LogWriter
 from .scenario import Scenario, load_scenario
@@ -128,13 +129,17 @@ def leg_length(state, command, feet: np.ndarray) -> float:
     """Distance from the true CoM to the stance foot (two feet: their middle) [m]."""
     foot = feet[command.stance_leg] if len(command.stance_legs) == 1 else feet.mean(axis=0)
     d = state.true_com_pos - foot
-    return math.sqrt(np.dot(d, d))  # np.dot: the BLAS dot product of @, with less overhead
+    return math.sqrt(d.dot(d))  # ndarray.dot: np.dot's BLAS product, without its dispatch
+
+
+_add_all = np.add.reduce
 
 
 def non_finite(command, output) -> bool:
     """Whether a tick's commands hold a non-finite force, torque or foot target."""
-    f = output.f_contact
-    total = f[0] + f[1] + f[2] + command.foot_targets.sum()
+    fx, fy, fz = floats(output.f_contact)  # the same sum as of numpy's scalars
+    # np.add.reduce(a, None): a.sum() without its Python-level wrapper
+    total = fx + fy + fz + _add_all(command.foot_targets, None)
     if output.tau.size:  # the point mass has no torques (their sum, 0.0, changes nothing)
         total += output.tau.sum()
     return not math.isfinite(total)
@@ -149,6 +154,7 @@ def run_loop(parts, scenario: Scenario, writer: LogWriter, max_leg_length: float
     joystick, schedule = template.joystick, scenario.joystick
     pushes, dt = ForceSchedule(scenario.pushes), scenario.dt
     steps, max_leg = 0, 0.0
+    isfinite = math.isfinite
     measured = plant.measure()
     for k in range(scenario.n_ticks):
         t = k * dt
@@ -181,7 +187,7 @@ def run_loop(parts, scenario: Scenario, writer: LogWriter, max_leg_length: float
         if on_tick is not None:
             on_tick(writer.row(k))
         q, v = measured.q, measured.v
-        if not math.isfinite(np.dot(q, q) + np.dot(v, v)):
+        if not isfinite(q.dot(q) + v.dot(v)):  # ndarray.dot: np.dot without its dispatch
             fell = "non-finite state"
         else:
             fell = plant.fell(measured)

@@ -13,6 +13,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .floats import new_named_tuple as _new
+
 _ZERO3 = np.zeros(3)
 
 
@@ -43,10 +45,10 @@ class TrackResult(NamedTuple):
 def project_on_leg(f_leg_des: np.ndarray, com_pos: np.ndarray, foot: np.ndarray) -> np.ndarray:
     """F_leg,f = u u^T F_leg,des (29), u = (foot - CoM) / |foot - CoM|."""
     u = foot - com_pos
-    length2 = np.dot(u, u)  # np.dot: the BLAS dot product of @, with less overhead
+    length2 = u.dot(u)  # ndarray.dot: the BLAS dot product of np.dot and @, without dispatch
     if length2 == 0.0:
         return _ZERO3.copy()
-    return u * (np.dot(u, f_leg_des) / length2)
+    return u * (u.dot(f_leg_des) / length2)
 
 
 _NO_FORCE = TrackResult(_ZERO3)
@@ -70,7 +72,7 @@ class ProjectionTracker:
     def track(self, com_pos, com_vel, stance_foot, f_leg_des) -> TrackResult:
         if stance_foot is None:
             return _NO_FORCE
-        return TrackResult(project_on_leg(f_leg_des, com_pos, stance_foot))
+        return _new(TrackResult, (project_on_leg(f_leg_des, com_pos, stance_foot), 0, 0, 0))
 
 
 class WbcTracker:

@@ -137,10 +137,10 @@ def focus_moments(z_coeffs, flight_time: float, nodes: CmpNodes,
              -10.0 / 3.0 * T * T - 20.0 * (T * z3 + z2), -20.0 * (T * z4 + z3), 1.0 - 20.0 * z4)
     # discretised means and mean squares (22), (25): sums over the Gauss nodes, written with the
     # node moment matrix H = sum_k w_k t(t_k) t(t_k)^T (row 0: means, row 1: products with t_s);
-    # np.dot: the same BLAS products as the @ operator, with less call overhead
+    # ndarray.dot: the same BLAS products as np.dot and the @ operator, with less call overhead
     basis = np.array((cmp_a, cmp_b))
-    moments = np.dot(basis, nodes.moments)  # (2, 6)
-    (aa, ab), (_, bb) = np.dot(moments, basis.T).tolist()
+    moments = basis.dot(nodes.moments)  # (2, 6)
+    (aa, ab), (_, bb) = moments.dot(basis.T).tolist()
     (mean_a, t_a, *_), (mean_b, t_b, *_) = moments.tolist()
     t_mean = nodes.t_mean
     # covariances k^T of (23) between t_s, A and B
@@ -156,27 +156,35 @@ def focus_moments(z_coeffs, flight_time: float, nodes: CmpNodes,
 
 
 def focus_with(m: FocusMoments, x_td: float, y_td: float, xdot_td: float, ydot_td: float,
-               x_target: float, y_target: float) -> tuple[list, list, list]:
+               x_target: float, y_target: float) -> tuple[tuple, tuple, tuple]:
     """The focused x(t_s), y(t_s) (20), (27) of a stance with the vertical part ``m``
     (:func:`focus_moments`) from the horizontal touch-down state (``x_td``, ``y_td`` [m],
     ``xdot_td``, ``ydot_td`` [m/s]) towards the next touch-down target (``x_target``,
     ``y_target`` [m], (18)): the coefficient rows of x and y, the mean CMP and its RMS
-    deviation, as plain floats."""
+    deviation, as tuples of plain floats."""
     T, t_cycle, alpha4, d, k_rr, k_ta, k_tb, k_ab, k_aa, mean_a, mean_b, t_mean, tt = m
     beta_p1, beta_c = k_tb - d * k_ta, k_ab - d * k_aa  # the same for x and y
     p3_p4, p3_p5 = -2.0 * T, 10.0 / 3.0 * T * T
-    coeffs, cmp_mean, cmp_rms = [], [], []
-    for p0, p1, target in ((x_td, xdot_td, x_target), (y_td, ydot_td, y_target)):
-        c = (target - p0 - p1 * t_cycle) / alpha4
-        beta_half = p1 * beta_p1 + c * beta_c  # beta / 2 of (25)
-        p5 = -beta_half / k_rr if k_rr > 0.0 else 0.0  # (27)
-        p4 = c - d * p5
-        p3 = p3_p4 * p4 - p3_p5 * p5  # -2 T_s p4 - 10/3 T_s^2 p5
-        gamma = p1 * p1 * tt + 2.0 * p1 * c * k_ta + c * c * k_aa  # gamma of (25)
-        coeffs.append([p0, p1, 0.0, p3, p4, p5])  # (20)
-        cmp_mean.append(p0 + p1 * t_mean + p4 * mean_a + p5 * mean_b)  # (22)
-        cmp_rms.append(math.sqrt(max(gamma + p5 * beta_half, 0.0)))
-    return coeffs, cmp_mean, cmp_rms
+    sqrt = math.sqrt
+    # x, then y: the same operations for both axes
+    c = (x_target - x_td - xdot_td * t_cycle) / alpha4
+    beta_half = xdot_td * beta_p1 + c * beta_c  # beta / 2 of (25)
+    x5 = -beta_half / k_rr if k_rr > 0.0 else 0.0  # (27)
+    x4 = c - d * x5
+    gamma = xdot_td * xdot_td * tt + 2.0 * xdot_td * c * k_ta + c * c * k_aa  # gamma of (25)
+    x_rms = sqrt(max(gamma + x5 * beta_half, 0.0))
+    c = (y_target - y_td - ydot_td * t_cycle) / alpha4
+    beta_half = ydot_td * beta_p1 + c * beta_c
+    y5 = -beta_half / k_rr if k_rr > 0.0 else 0.0
+    y4 = c - d * y5
+    gamma = ydot_td * ydot_td * tt + 2.0 * ydot_td * c * k_ta + c * c * k_aa
+    y_rms = sqrt(max(gamma + y5 * beta_half, 0.0))
+    # (20), with p3 = -2 T_s p4 - 10/3 T_s^2 p5; the mean CMP (22)
+    return (((x_td, xdot_td, 0.0, p3_p4 * x4 - p3_p5 * x5, x4, x5),
+             (y_td, ydot_td, 0.0, p3_p4 * y4 - p3_p5 * y5, y4, y5)),
+            (x_td + xdot_td * t_mean + x4 * mean_a + x5 * mean_b,
+             y_td + ydot_td * t_mean + y4 * mean_a + y5 * mean_b),
+            (x_rms, y_rms))
 
 
 def cmp_trajectory(coeffs_xyz: np.ndarray, times: np.ndarray, stance_time: float,

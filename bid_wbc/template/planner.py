@@ -121,6 +121,7 @@ class BidPlanner:
         # flat floor: each stance's T_s from its touch-down speed (template.timing)
         self.timing = StanceTiming(params, self.nodes, self._verticals, dt)
         self.gravity_force = np.array([0.0, 0.0, -params.mass * params.gravity])  # m g (1)
+        self._gravity_force = self.gravity_force.tolist()
         leg = LEFT if params.first_stance_leg == "left" else RIGHT
         self.machine = PhaseMachine(dt=dt, stance_time=params.stance_time, next_leg=leg)
         self.stance: StancePlan | None = None
@@ -211,11 +212,14 @@ class BidPlanner:
         joystick = self.joystick
         key = (leg, t_start, pos.tobytes(), vel.tobytes(), joystick.yaw, joystick.yaw_rate)
         kept = self._plans.get(key)
-        if kept is not None and (target_fn(kept[0].t_next_touchdown, 1 - leg).tobytes()
-                                 == kept[1]):
-            return kept[0]
+        target = None
+        if kept is not None:
+            # the same inputs plan the same next touch-down time: its target, asked once
+            target = target_fn(kept[0].t_next_touchdown, 1 - leg)
+            if target.tobytes() == kept[1]:
+                return kept[0]
         plan = plan_stance(params, nodes, leg, t_start, pos, vel, target_fn,
-                           foothold=foothold, memo=memo)
+                           foothold=foothold, memo=memo, target=target)
         if len(self._plans) >= _KEPT_PLANS:
             self._plans.clear()
         # the target plan_stance asked target_fn for (a foothold may have moved the plan's)
@@ -385,12 +389,17 @@ class BidPlanner:
                 self.stance = replan_stance(self.stance, t_s, com_pos, com_vel, self._expected)
             stance = self.stance
             t_end = min(t_s + self.dt, machine.stance_time)
-            acc = stance.mean_com_acceleration(t_s, t_end, self.dt)
-            f_com = p.mass * acc
             if p.replan_stance:
+                acc = stance.mean_com_acceleration(t_s, t_end, self.dt)
                 self._expected = expected_state(com_pos, com_vel, acc, self.dt)
-                f_com = push_only(f_com, self.gravity_force)
-            f_leg = f_com - self.gravity_force  # (1)
+                f_com = push_only(p.mass * acc, self.gravity_force)
+                f_leg = f_com - self.gravity_force  # (1)
+            else:  # m acc and F_CoM - m g (1) entry by entry: the array expressions' numbers
+                ax, ay, az = stance.mean_com_acceleration_xyz(t_s, t_end, self.dt)
+                mass, (gx, gy, gz) = p.mass, self._gravity_force
+                fx, fy, fz = mass * ax, mass * ay, mass * az
+                f_com = np.array((fx, fy, fz))
+                f_leg = np.array((fx - gx, fy - gy, fz - gz))
             first = self._next_after(stance, t)
             second = self._next_after(first, t)
         else:
@@ -429,8 +438,8 @@ class BidPlanner:
             if stance is not None:
                 foot_refs[stance.leg] = stance.foot
             stance_legs = (stance.leg,) if stance is not None else ()
-        if stance is not None:
-            self._td_target, td_velocity = stance.next_touchdown_state(p.gravity)
+        if stance is not None:  # its next touch-down state, kept by _next_after(stance)
+            self._td_target, td_velocity = self._touchdown_after(stance)
             self._td_velocity = td_velocity[:2]
             td_target = self._td_target
         elif self._td_target is not None:

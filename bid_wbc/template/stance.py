@@ -89,10 +89,17 @@ class StancePlan(NamedTuple):
         would leave a per-tick error that accumulates over the stance):
         (v(t1) - v(t0)) / dt with t1 = min(t0 + dt, T_s).
         """
-        # velocity_row(t1) - velocity_row(t0), entry by entry; np.dot: the BLAS product of @
+        return np.array(self.mean_com_acceleration_xyz(t0, t1, dt))
+
+    def mean_com_acceleration_xyz(self, t0: float, t1: float,
+                                  dt: float) -> tuple[float, float, float]:
+        """:meth:`mean_com_acceleration` as three floats (x, y, z) [m/s^2], the same numbers."""
+        # velocity_row(t1) - velocity_row(t0), entry by entry; ndarray.dot: the BLAS product of
+        # np.dot and @, with less call overhead; then / dt entry by entry
         rows = (0.0, 0.0, 2.0 * t1 - 2.0 * t0, 3.0 * t1 * t1 - 3.0 * t0 * t0,
                 4.0 * t1**3 - 4.0 * t0**3, 5.0 * t1**4 - 5.0 * t0**4)
-        return np.dot(self.coeffs, np.array(rows)) / dt
+        ax, ay, az = self.coeffs.dot(np.array(rows)).tolist()
+        return ax / dt, ay / dt, az / dt
 
     def com_path(self, n: int) -> np.ndarray:
         """The planned stance CoM path sampled at n points, (n, 3) [m]."""
@@ -165,7 +172,8 @@ def plan_stance(params: TemplateParams, nodes: CmpNodes, leg: int, t_start: floa
                 pos_td: np.ndarray, vel_td: np.ndarray, target_fn: TargetFn,
                 ground: StanceGround | None = None,
                 foothold: FootholdFn | None = None,
-                memo: VerticalMemo | None = None) -> StancePlan:
+                memo: VerticalMemo | None = None,
+                target: np.ndarray | None = None) -> StancePlan:
     """Plan the stance of ``leg`` that starts at ``t_start`` from the touch-down state.
 
     Vertical first (8)-(17), then the flight time T_f of the following flight from the take-off
@@ -179,7 +187,8 @@ def plan_stance(params: TemplateParams, nodes: CmpNodes, leg: int, t_start: floa
     for x and y, so one probe plan gives the slope and a third plan the exact solution.
 
     ``memo``: a :class:`VerticalMemo` of the same ``params`` and ``nodes`` (the flat floor), to
-    take the vertical part of the plan from; the plan is the same.
+    take the vertical part of the plan from; the plan is the same.  ``target``: the value of
+    ``target_fn(t_next_td, next leg)`` when the caller has it already (it is not asked again).
     """
     T = params.stance_time
     if ground is None:
@@ -195,10 +204,11 @@ def plan_stance(params: TemplateParams, nodes: CmpNodes, leg: int, t_start: floa
     else:
         vertical, dz_td, flight_time, focus = stance_vertical(params, nodes, z_td, zdot_td,
                                                               z_stance, z_next, z_apex)
-    next_leg = 1 - leg
-    target = target_fn(t_start + T + flight_time, next_leg)
+    if target is None:
+        target = target_fn(t_start + T + flight_time, 1 - leg)
+    x_target, y_target = floats(target)
     (cx, cy), cmp_mean, cmp_rms = focus_with(focus, x_td, y_td, xdot_td, ydot_td,
-                                             float(target[0]), float(target[1]))
+                                             x_target, y_target)
     if foothold is not None:
         goal = np.array(foothold(np.array(cmp_mean)), dtype=float)
         miss = goal - np.array(cmp_mean)
@@ -212,7 +222,7 @@ def plan_stance(params: TemplateParams, nodes: CmpNodes, leg: int, t_start: floa
             (cx, cy), cmp_mean, cmp_rms = focus_with(focus, x_td, y_td, xdot_td, ydot_td,
                                                      float(target[0]), float(target[1]))
     coeffs = np.array((cx, cy, vertical.coeffs))
-    takeoff = np.dot(coeffs, nodes.end_rows)  # (3, 2): position and velocity at t_s = T_s
+    takeoff = coeffs.dot(nodes.end_rows)  # (3, 2): position and velocity at t_s = T_s
     foot = np.array((cmp_mean[0], cmp_mean[1], z_stance))
-    return _new(StancePlan, (leg, t_start, T, coeffs, foot, tuple(cmp_rms), takeoff[:, 0],
+    return _new(StancePlan, (leg, t_start, T, coeffs, foot, cmp_rms, takeoff[:, 0],
                              takeoff[:, 1], flight_time, dz_td, target, ground))
