@@ -50,10 +50,20 @@ def time_to_touchdown(z: float, zdot: float, z_td: float, gravity: float) -> flo
 def predict_touchdown(pos: np.ndarray, vel: np.ndarray, z_floor: float, dz_td_des: float,
                       apex_td_min: float, gravity: float) -> FlightPrediction:
     """Touch-down state of the ballistic flight through (pos, vel), eqs. (3), (4), (6), (7)."""
-    x, y, z = floats(pos)
-    xdot, ydot, zdot = floats(vel)
+    dt, pos_td, vel_td, dz_td = touchdown_floats(floats(pos), floats(vel), z_floor, dz_td_des,
+                                                 apex_td_min, gravity)
+    # FlightPrediction(...), faster
+    return _new(FlightPrediction, (dt, np.array(pos_td), np.array(vel_td), dz_td))
+
+
+def touchdown_floats(pos, vel, z_floor: float, dz_td_des: float, apex_td_min: float,
+                     gravity: float) -> tuple[float, tuple, tuple, float]:
+    """:func:`predict_touchdown` on Python floats: ``pos``, ``vel`` three floats each [m],
+    [m/s]; returns (dt_touchdown [s], CoM position (x, y, z) [m] and velocity [m/s] at the
+    touch-down as tuples of floats, dz_touchdown [m])."""
+    x, y, z = pos
+    xdot, ydot, zdot = vel
     dz_td = touchdown_height(z, zdot, z_floor, dz_td_des, apex_td_min, gravity)
     dt = time_to_touchdown(z, zdot, z_floor + dz_td, gravity)
-    pos_td = np.array((x + xdot * dt, y + ydot * dt, z + zdot * dt - 0.5 * gravity * dt * dt))  # (3)
-    vel_td = np.array((xdot, ydot, zdot - gravity * dt))  # (4)
-    return _new(FlightPrediction, (dt, pos_td, vel_td, dz_td))  # FlightPrediction(...), faster
+    return (dt, (x + xdot * dt, y + ydot * dt, z + zdot * dt - 0.5 * gravity * dt * dt),  # (3)
+            (xdot, ydot, zdot - gravity * dt), dz_td)  # (4)

@@ -29,16 +29,16 @@ import numpy as np
 
 from ..config import TemplateParams
 from ..errors import ConfigError, NoPlanError
-from ..floats import new_named_tuple as _new
+from ..floats import floats, new_named_tuple as _new
 from .clearance import swing_lift
-from .flight import predict_touchdown, touchdown_height
+from .flight import predict_touchdown, touchdown_floats, touchdown_height
 from .ground import plan_on_terrain
 from .horizontal import CmpNodes
 from .phase import Phase, PhaseMachine, other_leg
 from .polynomials import position_rows
 from .reach import FootReach
 from .replan import expected_state, push_only, replan_stance, replanning
-from .stance import StancePlan, VerticalMemo, plan_stance
+from .stance import StancePlan, VerticalMemo, plan_stance_floats
 from .sole import Sole
 from .steering import LEFT, RIGHT, Joystick
 from .swing import swing_state, swing_values
@@ -138,6 +138,7 @@ class BidPlanner:
         self.lift_pos = np.array(foot_start, dtype=float).reshape(2, 3)
         self.lift_time = np.array([t0, t0])
         self._td_target: np.ndarray | None = None
+        self._td_of: StancePlan | None = None  # the stance _td_target and _td_velocity are of
         self._td_velocity: np.ndarray | None = None  # planned CoM velocity (2,) at touch-down
         self._expected: tuple[np.ndarray, np.ndarray] | None = None  # replan_stance: see replan
         self.sole = sole if terrain is not None else None
@@ -170,7 +171,7 @@ class BidPlanner:
                 return swing_lift(self.terrain, self.lift_pos[leg], target,
                                   self.params.swing_height, 0.0)
             return self.params.swing_height + abs(float(target[2]) - self.lift_pos[leg, 2])
-        on_floor = self.lift_pos[leg, 2] <= self.params.z_floor + 0.01
+        on_floor = self.lift_pos.item(leg, 2) <= self.params.z_floor + 0.01
         return self.params.swing_height if on_floor else 0.0
 
     def _target(self, t_now: float):
@@ -184,33 +185,38 @@ class BidPlanner:
               t_now: float, z_ground: float | None = None, z_next: float | None = None,
               foot: np.ndarray | None = None, prefer: bool = False) -> StancePlan:
         if self.terrain is None:
-            return self._plan_flat(leg, t_start, pos, vel, t_now, foot)
+            x, y, z = floats(pos)
+            xdot, ydot, zdot = floats(vel)
+            return self._plan_flat(leg, t_start, (x, y, z), (xdot, ydot, zdot), t_now, foot)
         return plan_on_terrain(self.params, self.nodes, self.terrain, leg, t_start, pos, vel,
                                self._target(t_now), z_ground, z_next, foot,
                                float(np.hypot(*self.joystick.vel)), prefer,
                                ahead=self.sole is not None)
 
-    def _plan_flat(self, leg: int, t_start: float, pos: np.ndarray, vel: np.ndarray,
+    def _plan_flat(self, leg: int, t_start: float, pos: tuple, vel: tuple,
                    t_now: float, foot: np.ndarray | None = None) -> StancePlan:
-        """:func:`plan_stance` on the flat floor, reusing an earlier plan of the same inputs.
+        """:func:`plan_stance` on the flat floor from the touch-down state ``pos`` [m], ``vel``
+        [m/s] (tuples of three Python floats), reusing an earlier plan of the same inputs.
 
         ``plan_stance`` is a pure function of ``(leg, t_start, pos, vel)`` and of the one
         target it asks ``target_fn`` for, at the plan's next touch-down: a kept plan of the
         same ``(leg, t_start [s], pos [m], vel [m/s])`` and heading (the reach is in its frame)
         to the bit is returned when that target is still the same to the bit (``params`` and
-        ``nodes`` are the planner's, fixed); a plan at a sensed ``foot`` is not kept.  The
-        stance previews hit (the same two plans every stance tick while the joystick's targets
-        hold still); a flight replan never does, so flight ticks plan without the bookkeeping.
+        ``nodes`` are the planner's, fixed); a plan at a sensed ``foot`` is not kept, nor one
+        from a state with a zero entry (0.0 and -0.0 are the same key).  The stance previews hit
+        (the same two plans every stance tick while the joystick's targets hold still); a
+        flight replan never does, so flight ticks plan without the bookkeeping.
         """
         target_fn = self._target(t_now)
         params, nodes, memo = self.timing.for_velocity(vel)
         foothold = None if foot is None and self.reach is None else \
             self._foothold(leg, pos, vel, foot, t_start - t_now, params.stance_time)
-        if self.machine.phase is not _STANCE or foot is not None:
-            return plan_stance(params, nodes, leg, t_start, pos, vel, target_fn,
-                               foothold=foothold, memo=memo)
+        if self.machine.phase is not _STANCE or foot is not None \
+                or 0.0 in pos or 0.0 in vel:
+            return plan_stance_floats(params, nodes, leg, t_start, pos, vel, target_fn,
+                                      foothold=foothold, memo=memo)
         joystick = self.joystick
-        key = (leg, t_start, pos.tobytes(), vel.tobytes(), joystick.yaw, joystick.yaw_rate)
+        key = (leg, t_start, pos, vel, joystick.yaw, joystick.yaw_rate)
         kept = self._plans.get(key)
         target = None
         if kept is not None:
@@ -218,8 +224,8 @@ class BidPlanner:
             target = target_fn(kept[0].t_next_touchdown, 1 - leg)
             if target.tobytes() == kept[1]:
                 return kept[0]
-        plan = plan_stance(params, nodes, leg, t_start, pos, vel, target_fn,
-                           foothold=foothold, memo=memo, target=target)
+        plan = plan_stance_floats(params, nodes, leg, t_start, pos, vel, target_fn,
+                                  foothold=foothold, memo=memo, target=target)
         if len(self._plans) >= _KEPT_PLANS:
             self._plans.clear()
         # the target plan_stance asked target_fn for (a foothold may have moved the plan's)
@@ -246,21 +252,23 @@ class BidPlanner:
         pos, vel = self._touchdown_after(plan)
         if self.terrain is None:  # the flat floor: _plan's first case
             return self._plan_flat(1 - plan.leg, plan.t_next_touchdown, pos, vel, t_now)
+        pos, vel = np.array(pos), np.array(vel)
         if plan.ground is None:
             return self._plan(other_leg(plan.leg), plan.t_next_touchdown, pos, vel, t_now)
         return self._plan(other_leg(plan.leg), plan.t_next_touchdown, pos, vel, t_now,
                           plan.ground.next)
 
-    def _touchdown_after(self, plan: StancePlan) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`StancePlan.next_touchdown_state` of ``plan``; in stance, kept for the plans
+    def _touchdown_after(self, plan: StancePlan) -> tuple[tuple, tuple]:
+        """:meth:`StancePlan.next_touchdown_floats` of ``plan``; in stance, kept for the plans
         the previews use again at every tick (the current stance, the first preview)."""
         if self.machine.phase is not _STANCE:
-            return plan.next_touchdown_state(self.params.gravity)
+            return plan.next_touchdown_floats(self.params.gravity)
         kept = self._after.get(id(plan))
         if kept is None or kept[0] is not plan:
             if len(self._after) >= _KEPT_PLANS:
                 self._after.clear()
-            kept = self._after[id(plan)] = (plan, *plan.next_touchdown_state(self.params.gravity))
+            kept = self._after[id(plan)] = (plan,
+                                            *plan.next_touchdown_floats(self.params.gravity))
         return kept[1], kept[2]
 
     def _replan_flight_on_terrain(self, t: float, com_pos: np.ndarray,
@@ -291,14 +299,15 @@ class BidPlanner:
         if self.terrain is not None:
             first = self._replan_flight_on_terrain(t, com_pos, com_vel)
             return first, self._next_after(first, t)
-        td = predict_touchdown(com_pos, com_vel, p.z_floor, p.touchdown_height, p.apex_td_min,
-                               p.gravity)
-        self._td_height = p.z_floor + td.dz_touchdown
+        dt_td, pos_td, vel_td, dz_td = touchdown_floats(
+            floats(com_pos), floats(com_vel), p.z_floor, p.touchdown_height, p.apex_td_min,
+            p.gravity)  # predict_touchdown on floats
+        self._td_height = p.z_floor + dz_td
         if p.velocity_error_max is not None:
-            self._absorb(td.vel)
+            self._absorb(np.array(vel_td))
         if p.path_error_max is not None:
-            self._follow(td.pos, td.dt_touchdown, self.machine.next_leg)
-        first = self._plan_flat(self.machine.next_leg, t + td.dt_touchdown, td.pos, td.vel, t)
+            self._follow(np.array(pos_td), dt_td, self.machine.next_leg)
+        first = self._plan_flat(self.machine.next_leg, t + dt_td, pos_td, vel_td, t)
         return first, self._next_after(first, t)
 
     def _absorb(self, vel_td: np.ndarray) -> None:
@@ -420,12 +429,13 @@ class BidPlanner:
                         self._lift_height(leg, first.foot))
             stance_legs = (LEFT, RIGHT) if stance is not None else ()
         else:
+            lift_pos, lift_time = self.lift_pos, self.lift_time.tolist()
             for plan in (first, second):
                 leg = plan.leg
                 if stance is not None and leg == stance.leg:
                     continue
                 foot_refs[leg], vel, acc = swing_values(
-                    self.lift_pos[leg], plan.foot, float(self.lift_time[leg]), plan.t_start, t,
+                    floats(lift_pos[leg]), floats(plan.foot), lift_time[leg], plan.t_start, t,
                     self._lift_height(leg, plan.foot))
                 if vel is not None:  # else the foot rests: zero velocity and acceleration
                     foot_vel[leg], foot_acc[leg] = vel, acc
@@ -438,9 +448,11 @@ class BidPlanner:
             if stance is not None:
                 foot_refs[stance.leg] = stance.foot
             stance_legs = (stance.leg,) if stance is not None else ()
-        if stance is not None:  # its next touch-down state, kept by _next_after(stance)
-            self._td_target, td_velocity = self._touchdown_after(stance)
-            self._td_velocity = td_velocity[:2]
+        if stance is not None:
+            if self._td_of is not stance:  # its next touch-down state, kept by _next_after
+                pos_td, vel_td = self._touchdown_after(stance)
+                self._td_target, self._td_velocity = np.array(pos_td), np.array(vel_td[:2])
+                self._td_of = stance
             td_target = self._td_target
         elif self._td_target is not None:
             td_target = self._td_target

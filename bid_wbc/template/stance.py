@@ -72,11 +72,16 @@ class StancePlan(NamedTuple):
 
     def next_touchdown_state(self, gravity: float) -> tuple[np.ndarray, np.ndarray]:
         """CoM position and velocity at the next touch-down (ballistic flight (3), (4))."""
+        pos, vel = self.next_touchdown_floats(gravity)
+        return np.array(pos), np.array(vel)
+
+    def next_touchdown_floats(self, gravity: float) -> tuple[tuple, tuple]:
+        """:meth:`next_touchdown_state` as two tuples (x, y, z) of Python floats [m], [m/s]."""
         tf = self.flight_time
         x, y, z = self.takeoff_pos.tolist()
         xdot, ydot, zdot = self.takeoff_vel.tolist()
-        pos = np.array((x + xdot * tf, y + ydot * tf, z + zdot * tf - 0.5 * gravity * tf * tf))
-        return pos, np.array((xdot, ydot, zdot - gravity * tf))
+        return ((x + xdot * tf, y + ydot * tf, z + zdot * tf - 0.5 * gravity * tf * tf),
+                (xdot, ydot, zdot - gravity * tf))
 
     def com_acceleration(self, t_s: float) -> np.ndarray:
         """Planned CoM acceleration (3,) [m/s^2] at time in stance ``t_s`` (F_CoM,des / m, (28))."""
@@ -190,6 +195,20 @@ def plan_stance(params: TemplateParams, nodes: CmpNodes, leg: int, t_start: floa
     take the vertical part of the plan from; the plan is the same.  ``target``: the value of
     ``target_fn(t_next_td, next leg)`` when the caller has it already (it is not asked again).
     """
+    x_td, y_td, z_td = floats(pos_td)
+    xdot_td, ydot_td, zdot_td = floats(vel_td)
+    return plan_stance_floats(params, nodes, leg, t_start, (x_td, y_td, z_td),
+                              (xdot_td, ydot_td, zdot_td), target_fn, ground, foothold, memo,
+                              target)
+
+
+def plan_stance_floats(params: TemplateParams, nodes: CmpNodes, leg: int, t_start: float,
+                       pos_td: tuple[float, float, float], vel_td: tuple[float, float, float],
+                       target_fn: TargetFn, ground: StanceGround | None = None,
+                       foothold: FootholdFn | None = None, memo: VerticalMemo | None = None,
+                       target: np.ndarray | None = None) -> StancePlan:
+    """:func:`plan_stance` from the touch-down state as Python floats: ``pos_td`` [m] and
+    ``vel_td`` [m/s] are tuples of three floats each (the planner's own touch-down states)."""
     T = params.stance_time
     if ground is None:
         z_stance, z_next, z_apex = params.z_floor, params.z_floor, params.z_apex_des
@@ -197,8 +216,8 @@ def plan_stance(params: TemplateParams, nodes: CmpNodes, leg: int, t_start: floa
         z_stance, z_next = ground.stance, ground.next
         z_apex = ground.apex + (params.apex_height if ground.apex_height is None
                                 else ground.apex_height)
-    x_td, y_td, z_td = floats(pos_td)
-    xdot_td, ydot_td, zdot_td = floats(vel_td)
+    x_td, y_td, z_td = pos_td
+    xdot_td, ydot_td, zdot_td = vel_td
     if memo is not None and ground is None and memo.params is params and memo.nodes is nodes:
         vertical, dz_td, flight_time, focus = memo.get(z_td, zdot_td)
     else:
@@ -221,7 +240,7 @@ def plan_stance(params: TemplateParams, nodes: CmpNodes, leg: int, t_start: floa
             target = np.asarray(target) + miss / slope
             (cx, cy), cmp_mean, cmp_rms = focus_with(focus, x_td, y_td, xdot_td, ydot_td,
                                                      float(target[0]), float(target[1]))
-    coeffs = np.array((cx, cy, vertical.coeffs))
+    coeffs = np.array(cx + cy + vertical.coeffs).reshape(3, 6)  # rows x, y, z: one conversion
     takeoff = coeffs.dot(nodes.end_rows)  # (3, 2): position and velocity at t_s = T_s
     foot = np.array((cmp_mean[0], cmp_mean[1], z_stance))
     return _new(StancePlan, (leg, t_start, T, coeffs, foot, cmp_rms, takeoff[:, 0],

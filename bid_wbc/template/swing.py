@@ -28,8 +28,8 @@ def swing_state(lift_pos: np.ndarray, target: np.ndarray, t_lift: float, t_land:
     spline of the module docstring and its analytic time derivatives for the current target
     and landing time (not differences of positions: the target moves at every replan).
     Before lift-off and after landing the foot rests (zero velocity and acceleration)."""
-    position, velocity, acceleration = swing_values(lift_pos, target, t_lift, t_land, t,
-                                                    lift_height)
+    position, velocity, acceleration = swing_values(floats(lift_pos), floats(target), t_lift,
+                                                    t_land, t, lift_height)
     if velocity is None:
         return np.array(position), np.zeros(3), np.zeros(3)
     return np.array(position), np.array(velocity), np.array(acceleration)
@@ -38,12 +38,13 @@ def swing_state(lift_pos: np.ndarray, target: np.ndarray, t_lift: float, t_land:
 def swing_values(lift_pos, target, t_lift: float, t_land: float, t: float,
                  lift_height: float) -> tuple[tuple, tuple | None, tuple | None]:
     """:func:`swing_state` as three tuples of floats (x, y, z), for a caller that writes them
-    into its own arrays; the velocity and acceleration are None (zero) when the foot rests."""
+    into its own arrays; the velocity and acceleration are None (zero) when the foot rests.
+    ``lift_pos`` and ``target``: (x, y, z) [m] as three Python floats each."""
     duration = t_land - t_lift
     raw = 1.0 if duration <= 0.0 else (t - t_lift) / duration
     s = min(max(raw, 0.0), 1.0)
-    x0, y0, z0 = floats(lift_pos)
-    x1, y1, z1 = floats(target)
+    x0, y0, z0 = lift_pos
+    x1, y1, z1 = target
     u = 1.0 - s
     blend = s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
     lift = 16.0 * lift_height * s * s * u * u
