@@ -64,13 +64,14 @@ class LogWriter:
         phase[k] = command.phase
         stance_leg[k] = command.stance_leg
         foot_pos[k] = output.feet if output.feet is not None else state.true_feet
-        f_leg_des[k] = command.f_leg_des if command.stance_leg >= 0 else 0.0
+        if command.stance_leg >= 0:  # in flight the row keeps the buffer's zeros
+            f_leg_des[k] = command.f_leg_des
         f_ext_[k] = f_ext
         foot_targets[k] = command.foot_targets
-        target_legs[k] = command.target_legs
+        target_legs[k, 0], target_legs[k, 1] = command.target_legs  # faster than the tuple
         joystick_pos[k] = joystick.pos
         joystick_yaw[k] = joystick.yaw
-        cmd_vel[k] = typed[:2]
+        cmd_vel[k, 0], cmd_vel[k, 1] = typed[0], typed[1]
         cmd_yaw_rate[k] = typed[2]
         t_stance[k] = command.t_stance
         qp_status[k] = output.qp_status

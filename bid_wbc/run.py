@@ -132,14 +132,19 @@ def leg_length(state, command, feet: np.ndarray) -> float:
     return math.sqrt(d.dot(d))  # ndarray.dot: np.dot's BLAS product, without its dispatch
 
 
-_add_all = np.add.reduce
+_FLOAT64 = np.dtype(np.float64)
 
 
 def non_finite(command, output) -> bool:
     """Whether a tick's commands hold a non-finite force, torque or foot target."""
     fx, fy, fz = floats(output.f_contact)  # the same sum as of numpy's scalars
-    # np.add.reduce(a, None): a.sum() without its Python-level wrapper
-    total = fx + fy + fz + _add_all(command.foot_targets, None)
+    targets = command.foot_targets
+    if type(targets) is np.ndarray and targets.dtype is _FLOAT64 and targets.shape == (2, 3):
+        # targets.sum() of six float64 entries: numpy adds them in order, from the first
+        (a, b, c), (d, e, f) = targets.tolist()
+        total = fx + fy + fz + (a + b + c + d + e + f)
+    else:
+        total = fx + fy + fz + targets.sum()
     if output.tau.size:  # the point mass has no torques (their sum, 0.0, changes nothing)
         total += output.tau.sum()
     return not math.isfinite(total)

@@ -1,6 +1,7 @@
 """External force schedules: constant forces over time windows (pushes are short windows)."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,9 +37,14 @@ class ForceSchedule:
     def __init__(self, windows: list[ForceWindow] | tuple[ForceWindow, ...] = ()):
         self.windows = tuple(windows)
         self._forces = np.array([w.force for w in self.windows], dtype=float).reshape(-1, 3)
+        # no window overlaps a tick that ends by the first start or begins at the last end
+        self._start = min((w.start for w in self.windows), default=math.inf)
+        self._end = max((w.end for w in self.windows), default=-math.inf)
 
     def mean_force(self, t: float, dt: float) -> np.ndarray:
         """Mean external force (3,) [N] over [t, t + dt]: each window weighted by its overlap."""
+        if t + dt <= self._start or t >= self._end:  # every overlap below is <= 0
+            return _NO_FORCE
         total = None
         for window, force in zip(self.windows, self._forces):
             overlap = min(window.end, t + dt) - max(window.start, t)

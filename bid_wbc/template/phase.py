@@ -19,6 +19,10 @@ class Phase(IntEnum):
     STANCE = 1
 
 
+_FLIGHT, _STANCE = Phase.FLIGHT, Phase.STANCE
+"""The members as module constants (an enum member's lookup on its class is slow)."""
+
+
 def other_leg(leg: int) -> int:
     """The opposite leg (LEFT <-> RIGHT)."""
     return RIGHT if leg == LEFT else LEFT
@@ -52,28 +56,28 @@ class PhaseMachine:
     @property
     def stance_leg(self) -> int:
         """Leg in stance, or -1 in flight."""
-        return self.next_leg if self.phase is Phase.STANCE else -1
+        return self.next_leg if self.phase is _STANCE else -1
 
     def touches_down(self, z: float, zdot: float, z_td: float) -> bool:
         """Flight -> stance condition: CoM below the touch-down height and descending."""
-        return self.phase is Phase.FLIGHT and z < z_td and zdot < 0.0
+        return self.phase is _FLIGHT and z < z_td and zdot < 0.0
 
     def stance_over(self) -> bool:
         """Stance -> flight condition t_s >= T_s (with a tolerance of 1e-9 dt)."""
-        return self.phase is Phase.STANCE and self.stance_ticks * self.dt >= self.stance_time - 1e-9 * self.dt
+        return self.phase is _STANCE and self.stance_ticks * self.dt >= self.stance_time - 1e-9 * self.dt
 
     def start_stance(self) -> None:
-        self.phase = Phase.STANCE
+        self.phase = _STANCE
         self.stance_ticks = 0
 
     def start_flight(self) -> None:
-        self.phase = Phase.FLIGHT
+        self.phase = _FLIGHT
         self.flight_ticks = 0
         self.next_leg = other_leg(self.next_leg)
 
     def advance(self) -> None:
         """Count the tick that has just been commanded."""
-        if self.phase is Phase.STANCE:
+        if self.phase is _STANCE:
             self.stance_ticks += 1
         else:
             self.flight_ticks += 1

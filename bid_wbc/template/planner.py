@@ -147,6 +147,7 @@ class BidPlanner:
         self._td_height = -np.inf  # terrain: CoM height of the predicted touch-down [m]
         self._plans: dict[tuple, tuple[StancePlan, bytes]] = {}  # kept plans, see _plan_flat
         self._after: dict[int, tuple] = {}  # kept next touch-down states, see _touchdown_after
+        self._target_at: tuple | None = None  # (t_now, the target function), see _target
         self.reach = FootReach.of(params)  # None: the paper's template (no leg to reach with)
 
     def _foot_offset(self, leg: int) -> np.ndarray:
@@ -175,10 +176,15 @@ class BidPlanner:
         return self.params.swing_height if on_floor else 0.0
 
     def _target(self, t_now: float):
-        joystick, sway = self.joystick, self.sway
+        """The target function of the plans made at ``t_now`` [s] (kept for the tick's plans)."""
+        kept = self._target_at
+        if kept is not None and kept[0] == t_now:
+            return kept[1]
+        touchdown_target, sway = self.joystick.touchdown_target, self.sway
 
         def target(t_td: float, leg: int) -> np.ndarray:
-            return joystick.touchdown_target(t_td - t_now, leg, sway)
+            return touchdown_target(t_td - t_now, leg, sway)
+        self._target_at = (t_now, target)
         return target
 
     def _plan(self, leg: int, t_start: float, pos: np.ndarray, vel: np.ndarray,
@@ -429,13 +435,13 @@ class BidPlanner:
                         self._lift_height(leg, first.foot))
             stance_legs = (LEFT, RIGHT) if stance is not None else ()
         else:
-            lift_pos, lift_time = self.lift_pos, self.lift_time.tolist()
+            lifts, lift_time = self.lift_pos.tolist(), self.lift_time.tolist()  # floats
             for plan in (first, second):
                 leg = plan.leg
                 if stance is not None and leg == stance.leg:
                     continue
                 foot_refs[leg], vel, acc = swing_values(
-                    floats(lift_pos[leg]), floats(plan.foot), lift_time[leg], plan.t_start, t,
+                    lifts[leg], floats(plan.foot), lift_time[leg], plan.t_start, t,
                     self._lift_height(leg, plan.foot))
                 if vel is not None:  # else the foot rests: zero velocity and acceleration
                     foot_vel[leg], foot_acc[leg] = vel, acc
