@@ -48,7 +48,9 @@ def project_on_leg(f_leg_des: np.ndarray, com_pos: np.ndarray, foot: np.ndarray)
     length2 = u.dot(u)  # ndarray.dot: the BLAS dot product of np.dot and @, without dispatch
     if length2 == 0.0:
         return _ZERO3.copy()
-    return u * (u.dot(f_leg_des) / length2)
+    scale = float(u.dot(f_leg_des)) / float(length2)
+    ux, uy, uz = u.tolist()  # u * scale entry by entry: the same products
+    return np.array((ux * scale, uy * scale, uz * scale))
 
 
 _NO_FORCE = TrackResult(_ZERO3)

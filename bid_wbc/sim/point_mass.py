@@ -24,6 +24,10 @@ from .plant import Measurement
 
 
 
+_CONTACTS = {leg: np.array((leg == 0, leg == 1)) for leg in (-1, 0, 1)}
+"""The contact flags (2,) bool with the stance foot ``leg`` (-1: none) on the ground."""
+
+
 class PointMassCommand(NamedTuple):
     """What the point mass takes for one tick: the leg force on the CoM ``f_leg`` (3,) [N] and
     where the massless feet go, ``foot_refs`` (2, 3) [m], with the stance leg (-1 in flight)."""
@@ -63,7 +67,7 @@ class PointMassBiped:
     def measure(self) -> Measurement:
         """CoM position and velocity as (q, v); the stance foot's contact flag and its force."""
         stance_leg = self.stance_leg
-        contact = np.array((stance_leg == 0, stance_leg == 1))
+        contact = _CONTACTS[stance_leg].copy()  # np.array((stance_leg == 0, stance_leg == 1))
         if self.ground is not None:
             for leg in (0, 1):
                 x, y, z = self.feet[leg]

@@ -214,7 +214,8 @@ class BidPlanner:
         flight replan never does, so flight ticks plan without the bookkeeping.
         """
         target_fn = self._target(t_now)
-        params, nodes, memo = self.timing.for_velocity(vel)
+        timing = self.timing
+        params, nodes, memo = timing.base if timing.fixed else timing.for_velocity(vel)
         foothold = None if foot is None and self.reach is None else \
             self._foothold(leg, pos, vel, foot, t_start - t_now, params.stance_time)
         if self.machine.phase is not _STANCE or foot is not None \
@@ -465,8 +466,7 @@ class BidPlanner:
         else:  # the first flight: no stance has planned a touch-down yet
             td_target = first.coeffs[:, 0].copy()
 
-        foot_targets = np.empty((2, 3))
-        foot_targets[0], foot_targets[1] = first.foot, second.foot
+        foot_targets = np.array((first.foot, second.foot))
         phase = machine.phase
         out = _new(TemplateOutput, (  # TemplateOutput(...), the fields in their order
             phase, machine.next_leg if phase is _STANCE else -1, machine.t_stance,

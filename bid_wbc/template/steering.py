@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from math import cos, sin
 
 import numpy as np
 
@@ -93,8 +94,8 @@ class Joystick:
         vx, vy = self.vel.tolist()
         dx, dy = _arc_displacement(self.yaw, vx, vy, self.yaw_rate, dt)
         pos = self.pos
-        pos[0] += dx
-        pos[1] += dy
+        x, y = pos.tolist()
+        pos[0], pos[1] = x + dx, y + dy  # pos[i] += d on floats: the same sums
         self.yaw += self.yaw_rate * dt
         if self.max_accel is not None:
             step = self.target_vel - self.vel
@@ -115,12 +116,18 @@ class Joystick:
     def touchdown_target(self, horizon: float, leg: int, sway_offset: float) -> np.ndarray:
         """Desired CoM position (2,) [m] at a touch-down of ``leg`` ``horizon`` seconds ahead."""
         vx, vy = self.vel.tolist()  # floats: faster than numpy's scalars, the same values
+        x, y = self.pos.tolist()
         yaw0, yaw_rate = self.yaw, self.yaw_rate
-        dx, dy = _arc_displacement(yaw0, vx, vy, yaw_rate, horizon)
+        # _arc_displacement(yaw0, vx, vy, yaw_rate, horizon), written out (the planner asks
+        # for two targets a tick)
+        half = 0.5 * yaw_rate * horizon
+        scale = horizon * (sin(half) / half if abs(half) > 1e-9 else 1.0 - half * half / 6.0)
+        mid = yaw0 + half
+        c, s = cos(mid), sin(mid)
+        dx, dy = scale * (c * vx - s * vy), scale * (s * vx + c * vy)
         yaw = yaw0 + yaw_rate * horizon
         offset = float(sway_offset) if leg == LEFT else -float(sway_offset)  # sway_sign * offset
-        x, y = self.pos.tolist()
-        return np.array((x + dx - math.sin(yaw) * offset, y + dy + math.cos(yaw) * offset))
+        return np.array((x + dx - sin(yaw) * offset, y + dy + cos(yaw) * offset))
 
     def follow(self, com_xy: np.ndarray, horizon: float, leg: int, sway_offset: float,
                max_error: float) -> None:

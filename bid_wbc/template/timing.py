@@ -40,6 +40,7 @@ class StanceTiming:
     def __init__(self, params: TemplateParams, nodes: CmpNodes, memo: VerticalMemo,
                  dt: float):
         self.base = (params, nodes, memo)
+        self.fixed = params.stance_time_schedule is None  # every stance: ``base``
         self.dt = dt
         self._base_ticks = round(params.stance_time / dt)
         self._kept: dict[int, tuple[TemplateParams, CmpNodes, VerticalMemo]] = {}
