@@ -36,15 +36,15 @@ def touchdown_height(z: float, zdot: float, z_floor: float, dz_td_des: float,
     min(Delta z_TD,des, z - z_floor + zdot^2 / (2 g) - Delta_apex,TD,min): keeps the touch-down at
     least Delta_apex,TD,min below this flight's apex, so that the root of (6) is real.
     """
-    apex_above_floor = z - z_floor + zdot * zdot / (2.0 * gravity)
-    return min(dz_td_des, apex_above_floor - apex_td_min)
+    below_apex = z - z_floor + zdot * zdot / (2.0 * gravity) - apex_td_min
+    return below_apex if below_apex < dz_td_des else dz_td_des  # min(dz_td_des, below_apex)
 
 
 def time_to_touchdown(z: float, zdot: float, z_td: float, gravity: float) -> float:
     """Delta t_TD = Delta t_apex + sqrt(Delta t_apex^2 + 2 (z - z_TD) / g) (6) [s]."""
     dt_apex = zdot / gravity
     radicand = dt_apex * dt_apex + 2.0 * (z - z_td) / gravity
-    return dt_apex + math.sqrt(max(radicand, 0.0))
+    return dt_apex + math.sqrt(0.0 if radicand < 0.0 else radicand)  # max(radicand, 0.0)
 
 
 def predict_touchdown(pos: np.ndarray, vel: np.ndarray, z_floor: float, dz_td_des: float,

@@ -172,13 +172,15 @@ def focus_with(m: FocusMoments, x_td: float, y_td: float, xdot_td: float, ydot_t
     x5 = -beta_half / k_rr if k_rr > 0.0 else 0.0  # (27)
     x4 = c - d * x5
     gamma = xdot_td * xdot_td * tt + 2.0 * xdot_td * c * k_ta + c * c * k_aa  # gamma of (25)
-    x_rms = sqrt(max(gamma + x5 * beta_half, 0.0))
+    x_rms = gamma + x5 * beta_half
+    x_rms = sqrt(0.0 if x_rms < 0.0 else x_rms)  # sqrt(max(., 0.0)), without the call
     c = (y_target - y_td - ydot_td * t_cycle) / alpha4
     beta_half = ydot_td * beta_p1 + c * beta_c
     y5 = -beta_half / k_rr if k_rr > 0.0 else 0.0
     y4 = c - d * y5
     gamma = ydot_td * ydot_td * tt + 2.0 * ydot_td * c * k_ta + c * c * k_aa
-    y_rms = sqrt(max(gamma + y5 * beta_half, 0.0))
+    y_rms = gamma + y5 * beta_half
+    y_rms = sqrt(0.0 if y_rms < 0.0 else y_rms)
     # (20), with p3 = -2 T_s p4 - 10/3 T_s^2 p5; the mean CMP (22)
     return (((x_td, xdot_td, 0.0, p3_p4 * x4 - p3_p5 * x5, x4, x5),
              (y_td, ydot_td, 0.0, p3_p4 * y4 - p3_p5 * y5, y4, y5)),

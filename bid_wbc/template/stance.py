@@ -210,19 +210,21 @@ def plan_stance_floats(params: TemplateParams, nodes: CmpNodes, leg: int, t_star
     """:func:`plan_stance` from the touch-down state as Python floats: ``pos_td`` [m] and
     ``vel_td`` [m/s] are tuples of three floats each (the planner's own touch-down states)."""
     T = params.stance_time
-    if ground is None:
-        z_stance, z_next, z_apex = params.z_floor, params.z_floor, params.z_apex_des
-    else:
-        z_stance, z_next = ground.stance, ground.next
-        z_apex = ground.apex + (params.apex_height if ground.apex_height is None
-                                else ground.apex_height)
     x_td, y_td, z_td = pos_td
     xdot_td, ydot_td, zdot_td = vel_td
-    if memo is not None and ground is None and memo.params is params and memo.nodes is nodes:
-        vertical, dz_td, flight_time, focus = memo.get(z_td, zdot_td)
+    if ground is None:
+        z_stance = params.z_floor
+        if memo is not None and memo.params is params and memo.nodes is nodes:
+            vertical, dz_td, flight_time, focus = memo.get(z_td, zdot_td)
+        else:
+            vertical, dz_td, flight_time, focus = stance_vertical(
+                params, nodes, z_td, zdot_td, z_stance, z_stance, params.z_apex_des)
     else:
+        z_stance = ground.stance
+        z_apex = ground.apex + (params.apex_height if ground.apex_height is None
+                                else ground.apex_height)
         vertical, dz_td, flight_time, focus = stance_vertical(params, nodes, z_td, zdot_td,
-                                                              z_stance, z_next, z_apex)
+                                                              z_stance, ground.next, z_apex)
     if target is None:
         target = target_fn(t_start + T + flight_time, 1 - leg)
     x_target, y_target = floats(target)

@@ -42,7 +42,8 @@ def swing_values(lift_pos, target, t_lift: float, t_land: float, t: float,
     ``lift_pos`` and ``target``: (x, y, z) [m] as three Python floats each."""
     duration = t_land - t_lift
     raw = 1.0 if duration <= 0.0 else (t - t_lift) / duration
-    s = min(max(raw, 0.0), 1.0)
+    s = 0.0 if raw < 0.0 else raw
+    s = 1.0 if s > 1.0 else s  # min(max(raw, 0.0), 1.0), without the two calls
     x0, y0, z0 = lift_pos
     x1, y1, z1 = target
     u = 1.0 - s
