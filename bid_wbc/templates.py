@@ -105,8 +105,9 @@ class BidTemplate:
     def step(self, t: float, state: RobotState) -> TemplateCommand:
         out = self.planner.step(t, state.com_pos, state.com_vel, state.foot_contact, state.feet)
         first = out.preview[0]
-        return _command(out, self.joystick,
-                        max(first.t_start - t, 0.0) + 0.5 * first.stance_time)
+        ahead = first.t_start - t
+        ahead = 0.0 if ahead < 0.0 else ahead  # max(first.t_start - t, 0.0), without the call
+        return _command(out, self.joystick, ahead + 0.5 * first.stance_time)
 
     def planned_path(self, command: TemplateCommand, t: float, state: RobotState,
                      points_per_segment: int) -> np.ndarray:

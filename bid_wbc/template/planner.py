@@ -398,7 +398,8 @@ class BidPlanner:
                     self._first_ground = None
                 machine.stance_time = self.stance.stance_time  # T_s of this stance (its plan's)
 
-        if machine.phase is _STANCE:
+        phase = machine.phase
+        if phase is _STANCE:
             t_s = machine.t_stance
             replan = p.replan_stance and replanning(t_s, machine.stance_time, self.dt)
             if replan:
@@ -441,8 +442,8 @@ class BidPlanner:
                 leg = plan.leg
                 if stance is not None and leg == stance.leg:
                     continue
-                foot_refs[leg], vel, acc = swing_values(
-                    lifts[leg], floats(plan.foot), lift_time[leg], plan.t_start, t,
+                foot_refs[leg], vel, acc = swing_values(  # a plan's foot: a float64 array
+                    lifts[leg], plan.foot.tolist(), lift_time[leg], plan.t_start, t,
                     self._lift_height(leg, plan.foot))
                 if vel is not None:  # else the foot rests: zero velocity and acceleration
                     foot_vel[leg], foot_acc[leg] = vel, acc
@@ -467,11 +468,13 @@ class BidPlanner:
             td_target = first.coeffs[:, 0].copy()
 
         foot_targets = np.array((first.foot, second.foot))
-        phase = machine.phase
+        if phase is _STANCE:
+            leg, t_stance, t_flight = machine.next_leg, t_s, machine.t_flight
+        else:
+            leg, t_stance, t_flight = -1, machine.t_stance, machine.t_flight
         out = _new(TemplateOutput, (  # TemplateOutput(...), the fields in their order
-            phase, machine.next_leg if phase is _STANCE else -1, machine.t_stance,
-            machine.t_flight, f_com, f_leg, foot_targets, (first.leg, second.leg), foot_refs,
-            stance, (first, second), foot_vel, foot_acc, stance_legs, td_target))
+            phase, leg, t_stance, t_flight, f_com, f_leg, foot_targets, (first.leg, second.leg),
+            foot_refs, stance, (first, second), foot_vel, foot_acc, stance_legs, td_target))
         machine.advance()
         return out
 
