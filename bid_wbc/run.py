@@ -159,16 +159,21 @@ def run_loop(parts, scenario: Scenario, writer: LogWriter, max_leg_length: float
     joystick, schedule = template.joystick, scenario.joystick
     pushes, dt = ForceSchedule(scenario.pushes), scenario.dt
     steps, max_leg = 0, 0.0
+    # the parts' methods, looked up once (the loop runs them every tick)
+    command_at, joystick_command, integrate = schedule.at, joystick.command, joystick.integrate
+    estimate, plan, track = estimator.estimate, template.step, tracker.command
+    mean_force, before_step, after_step = pushes.mean_force, writer.before_step, writer.after_step
+    step, measure, fell_why = plant.step, plant.measure, plant.fell
     isfinite = math.isfinite
-    measured = plant.measure()
+    measured = measure()
     for k in range(scenario.n_ticks):
         t = k * dt
-        typed = schedule.at(t)
-        joystick.command(typed[:2], typed[2])
+        typed = command_at(t)
+        joystick_command(typed[:2], typed[2])
         try:
-            state = estimator.estimate(measured)
-            command = template.step(t, state)
-            output = tracker.command(t, state, command)
+            state = estimate(measured)
+            command = plan(t, state)
+            output = track(t, state, command)
         except BidError as exc:
             why = exc.reason if isinstance(exc, NoPlanError) else str(exc)
             return RunEnd("fell", f"t = {t:.3f} s: {why}", exc, t, steps, max_leg)
@@ -183,19 +188,19 @@ def run_loop(parts, scenario: Scenario, writer: LogWriter, max_leg_length: float
         if non_finite(command, output):
             return RunEnd("fell", f"t = {t:.3f} s: non-finite force, torque or foot target",
                           None, t, steps, max_leg)
-        f_ext = pushes.mean_force(t, dt)
-        writer.before_step(k, t, state, command, output, typed, f_ext)
-        plant.step(output.command, f_ext)
-        joystick.integrate(dt)
-        measured = plant.measure()
-        writer.after_step(k, state, output, plant, measured)
+        f_ext = mean_force(t, dt)
+        before_step(k, t, state, command, output, typed, f_ext)
+        step(output.command, f_ext)
+        integrate(dt)
+        measured = measure()
+        after_step(k, state, output, plant, measured)
         if on_tick is not None:
             on_tick(writer.row(k))
         q, v = measured.q, measured.v
         if not isfinite(q.dot(q) + v.dot(v)):  # ndarray.dot: np.dot without its dispatch
             fell = "non-finite state"
         else:
-            fell = plant.fell(measured)
+            fell = fell_why(measured)
         if fell is not None:
             return RunEnd("fell", f"t = {t + dt:.3f} s: {fell}", None, t + dt, steps, max_leg)
     return RunEnd("ok", "", None, None, steps, max_leg)
