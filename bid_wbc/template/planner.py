@@ -315,7 +315,8 @@ class BidPlanner:
         if p.path_error_max is not None:
             self._follow(np.array(pos_td), dt_td, self.machine.next_leg)
         first = self._plan_flat(self.machine.next_leg, t + dt_td, pos_td, vel_td, t)
-        return first, self._next_after(first, t)
+        pos_td, vel_td = first.next_touchdown_floats(p.gravity)  # _next_after(first, t)
+        return first, self._plan_flat(1 - first.leg, first.t_next_touchdown, pos_td, vel_td, t)
 
     def _absorb(self, vel_td: np.ndarray) -> None:
         """With ``velocity_error_max``, a touch-down velocity ``vel_td`` [m/s] that differs from

@@ -215,7 +215,9 @@ def plan_stance_floats(params: TemplateParams, nodes: CmpNodes, leg: int, t_star
     if ground is None:
         z_stance = params.z_floor
         if memo is not None and memo.params is params and memo.nodes is nodes:
-            vertical, dz_td, flight_time, focus = memo.get(z_td, zdot_td)
+            # memo.get(z_td, zdot_td), its kept values looked up here first
+            vertical, dz_td, flight_time, focus = memo._kept.get((z_td, zdot_td)) \
+                or memo.get(z_td, zdot_td)
         else:
             vertical, dz_td, flight_time, focus = stance_vertical(
                 params, nodes, z_td, zdot_td, z_stance, z_stance, params.z_apex_des)
