@@ -74,9 +74,10 @@ class LogWriter:
         cmd_vel[k, 0], cmd_vel[k, 1] = typed[0], typed[1]
         cmd_yaw_rate[k] = typed[2]
         t_stance[k] = command.t_stance
-        qp_status[k] = output.qp_status
-        qp_iterations[k] = output.qp_iterations
-        qp_active[k] = output.qp_active
+        if output.qp_status or output.qp_iterations or output.qp_active:  # else 0, as the buffer
+            qp_status[k] = output.qp_status
+            qp_iterations[k] = output.qp_iterations
+            qp_active[k] = output.qp_active
         f_contact[k] = output.f_contact
         com_td_target[k] = command.com_td_target
         if self.template is not None:

@@ -302,12 +302,17 @@ class BidPlanner:
                       com_vel: np.ndarray) -> tuple[StancePlan, StancePlan]:
         """The flight-tick replan (Sec. III-F): predict the touch-down from the current state
         (3)-(7), plan the next stance, predict its take-off and flight, plan the one after."""
-        p = self.params
         if self.terrain is not None:
             first = self._replan_flight_on_terrain(t, com_pos, com_vel)
             return first, self._next_after(first, t)
+        return self._replan_flat(t, floats(com_pos), floats(com_vel))
+
+    def _replan_flat(self, t: float, com_pos, com_vel) -> tuple[StancePlan, StancePlan]:
+        """:meth:`replan_flight` on the flat floor from the CoM state as floats (three each,
+        [m], [m/s])."""
+        p = self.params
         dt_td, pos_td, vel_td, dz_td = touchdown_floats(
-            floats(com_pos), floats(com_vel), p.z_floor, p.touchdown_height, p.apex_td_min,
+            com_pos, com_vel, p.z_floor, p.touchdown_height, p.apex_td_min,
             p.gravity)  # predict_touchdown on floats
         self._td_height = p.z_floor + dz_td
         if p.velocity_error_max is not None:
@@ -349,7 +354,8 @@ class BidPlanner:
         """
         p = self.params
         machine = self.machine
-        z, zdot = float(com_pos[2]), float(com_vel[2])
+        pos_floats, vel_floats = floats(com_pos), floats(com_vel)
+        z, zdot = pos_floats[2], vel_floats[2]
         terrain = self.terrain
         if terrain is not None and (foot_contact is None or feet is None):
             raise ConfigError("terrain", terrain.kind, "the template on terrain needs the sensed "
@@ -422,7 +428,8 @@ class BidPlanner:
             second = self._next_after(first, t)
         else:
             stance = None
-            first, second = self.replan_flight(t, com_pos, com_vel)
+            first, second = self.replan_flight(t, com_pos, com_vel) if terrain is not None \
+                else self._replan_flat(t, pos_floats, vel_floats)
             # no leg force in flight: F_CoM = m g, F_leg = F_CoM - m g = 0 (1)
             f_com, f_leg = self.gravity_force.copy(), np.zeros(3)
 
