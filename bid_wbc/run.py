@@ -181,7 +181,8 @@ def run_loop(parts, scenario: Scenario, writer: LogWriter, max_leg_length: float
             steps += command.t_stance == 0.0
             feet = output.feet if output.feet is not None else state.true_feet
             length = leg_length(state, command, feet)
-            max_leg = max(max_leg, length)
+            if length > max_leg:  # max(max_leg, length), without the call
+                max_leg = length
             if max_leg_length is not None and length > max_leg_length:
                 return RunEnd("fell", f"t = {t:.3f} s: leg length {length:.3f} m exceeds "
                               f"max_leg_length = {max_leg_length:g} m", None, t, steps, max_leg)

@@ -31,6 +31,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..floats import new_named_tuple as _new
 from .polynomials import position_rows, velocity_rows
 
 
@@ -151,8 +152,8 @@ def focus_moments(z_coeffs, flight_time: float, nodes: CmpNodes,
     alpha5 = -T**4 * (7.0 / 3.0 * T + 5.0 * Tf)  # (18) on p5
     d = alpha5 / alpha4  # p4 = c - d p5 on the constraint
     k_rr = k_bb - 2.0 * d * k_ab + d * d * k_aa  # alpha of (25): spread along the free direction
-    return FocusMoments(T, T + Tf, alpha4, d, k_rr, k_ta, k_tb, k_ab, k_aa, mean_a, mean_b,
-                        t_mean, nodes.t_var)
+    return _new(FocusMoments, (T, T + Tf, alpha4, d, k_rr, k_ta, k_tb, k_ab, k_aa, mean_a,
+                               mean_b, t_mean, nodes.t_var))  # FocusMoments(...), faster
 
 
 def focus_with(m: FocusMoments, x_td: float, y_td: float, xdot_td: float, ydot_td: float,

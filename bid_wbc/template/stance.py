@@ -137,8 +137,8 @@ def stance_vertical(params: TemplateParams, nodes: CmpNodes, z_td: float, zdot_t
                              params.touchdown_height, params.apex_td_min, g)  # (7)
     flight_time = time_to_touchdown(vertical.z_takeoff, vertical.zdot_takeoff,
                                     z_next + dz_td, g)  # (5), (6)
-    return StanceVertical(vertical, dz_td, flight_time,
-                          focus_moments(vertical.coeffs, flight_time, nodes, z_stance))
+    return _new(StanceVertical, (vertical, dz_td, flight_time,  # StanceVertical(...), faster
+                                 focus_moments(vertical.coeffs, flight_time, nodes, z_stance)))
 
 
 class VerticalMemo:
