@@ -46,6 +46,8 @@ from .timing import StanceTiming
 
 
 _FLIGHT, _STANCE = Phase.FLIGHT, Phase.STANCE
+_REST = (0.0, 0.0, 0.0)
+"""Velocity and acceleration of a foot at rest (x, y, z)."""
 _KEPT_PLANS = 8
 """Most stance plans :meth:`BidPlanner._plan_flat` keeps (the previews of one stance tick are
 two)."""
@@ -433,8 +435,8 @@ class BidPlanner:
             # no leg force in flight: F_CoM = m g, F_leg = F_CoM - m g = 0 (1)
             f_com, f_leg = self.gravity_force.copy(), np.zeros(3)
 
-        foot_refs, foot_vel, foot_acc = np.empty((2, 3)), np.zeros((2, 3)), np.zeros((2, 3))
         if two_feet:
+            foot_refs, foot_vel, foot_acc = np.empty((2, 3)), np.zeros((2, 3)), np.zeros((2, 3))
             for leg in (LEFT, RIGHT):
                 if stance is not None:
                     foot_refs[leg] = stance.foot + self._foot_offset(leg)
@@ -445,24 +447,29 @@ class BidPlanner:
                         self._lift_height(leg, first.foot))
             stance_legs = (LEFT, RIGHT) if stance is not None else ()
         else:
-            lifts, lift_time = self.lift_pos.tolist(), self.lift_time.tolist()  # floats
+            # (x, y, z) of each foot as floats, each (2, 3) array made at once below; the first
+            # and the second plan are of the two legs, a stance's second is the stance leg
+            refs, vels, accs = [None, None], [_REST, _REST], [_REST, _REST]
+            lifts, lift_time = self.lift_pos.tolist(), self.lift_time.tolist()
             for plan in (first, second):
                 leg = plan.leg
                 if stance is not None and leg == stance.leg:
                     continue
-                foot_refs[leg], vel, acc = swing_values(  # a plan's foot: a float64 array
+                refs[leg], vel, acc = swing_values(  # a plan's foot: a float64 array
                     lifts[leg], plan.foot.tolist(), lift_time[leg], plan.t_start, t,
                     self._lift_height(leg, plan.foot))
                 if vel is not None:  # else the foot rests: zero velocity and acceleration
-                    foot_vel[leg], foot_acc[leg] = vel, acc
+                    vels[leg], accs[leg] = vel, acc
                 if feet is not None and stance is None and plan is first \
                         and z < self._td_height:
                     # late: no contact where the touch-down was planned (lower ground, a swing
                     # foot that lags); the leg keeps its touch-down length and the foot reaches
                     # down with the falling CoM until it touches
-                    foot_refs[leg, 2] -= self._td_height - z
+                    x, y, z_foot = refs[leg]
+                    refs[leg] = (x, y, z_foot - (self._td_height - z))
             if stance is not None:
-                foot_refs[stance.leg] = stance.foot
+                refs[stance.leg] = stance.foot.tolist()
+            foot_refs, foot_vel, foot_acc = np.array(refs), np.array(vels), np.array(accs)
             stance_legs = (stance.leg,) if stance is not None else ()
         if stance is not None:
             if self._td_of is not stance:  # its next touch-down state, kept by _next_after
