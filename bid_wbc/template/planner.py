@@ -147,9 +147,9 @@ class BidPlanner:
         self.terrain = terrain if self.sole is None else self.sole.footholds(terrain)
         self._first_ground: float | None = None  # terrain: ground under the next foot [m]
         self._td_height = -np.inf  # terrain: CoM height of the predicted touch-down [m]
-        self._plans: dict[tuple, tuple[StancePlan, bytes]] = {}  # kept plans, see _plan_flat
+        self._plans: dict[tuple, tuple[StancePlan, tuple]] = {}  # kept plans, see _plan_flat
         self._after: dict[int, tuple] = {}  # kept next touch-down states, see _touchdown_after
-        self._target_at: tuple | None = None  # (t_now, the target function), see _target
+        self._target_at: tuple | None = None  # (t_now, the target function), see _target_xy
         self.reach = FootReach.of(params)  # None: the paper's template (no leg to reach with)
 
     def _foot_offset(self, leg: int) -> np.ndarray:
@@ -178,14 +178,22 @@ class BidPlanner:
         return self.params.swing_height if on_floor else 0.0
 
     def _target(self, t_now: float):
-        """The target function of the plans made at ``t_now`` [s] (kept for the tick's plans)."""
+        joystick, sway = self.joystick, self.sway
+
+        def target(t_td: float, leg: int) -> np.ndarray:
+            return joystick.touchdown_target(t_td - t_now, leg, sway)
+        return target
+
+    def _target_xy(self, t_now: float):
+        """:meth:`_target` giving the target as a tuple (x, y) of Python floats [m] (the flat
+        floor's plans), kept for the plans of the tick at ``t_now`` [s]."""
         kept = self._target_at
         if kept is not None and kept[0] == t_now:
             return kept[1]
-        touchdown_target, sway = self.joystick.touchdown_target, self.sway
+        touchdown_xy, sway = self.joystick.touchdown_xy, self.sway
 
-        def target(t_td: float, leg: int) -> np.ndarray:
-            return touchdown_target(t_td - t_now, leg, sway)
+        def target(t_td: float, leg: int) -> tuple[float, float]:
+            return touchdown_xy(t_td - t_now, leg, sway)
         self._target_at = (t_now, target)
         return target
 
@@ -215,7 +223,7 @@ class BidPlanner:
         (the same two plans every stance tick while the joystick's targets hold still); a
         flight replan never does, so flight ticks plan without the bookkeeping.
         """
-        target_fn = self._target(t_now)
+        target_fn = self._target_xy(t_now)
         timing = self.timing
         params, nodes, memo = timing.base if timing.fixed else timing.for_velocity(vel)
         foothold = None if foot is None and self.reach is None else \
@@ -229,18 +237,19 @@ class BidPlanner:
         kept = self._plans.get(key)
         target = None
         if kept is not None:
-            # the same inputs plan the same next touch-down time: its target, asked once
+            # the same inputs plan the same next touch-down time: its target, asked once; equal
+            # floats other than zeros (0.0 == -0.0) are the same to the bit
             target = target_fn(kept[0].t_next_touchdown, 1 - leg)
-            if target.tobytes() == kept[1]:
+            if target == kept[1] and 0.0 not in target:
                 return kept[0]
         plan = plan_stance_floats(params, nodes, leg, t_start, pos, vel, target_fn,
                                   foothold=foothold, memo=memo, target=target)
         if len(self._plans) >= _KEPT_PLANS:
             self._plans.clear()
-        # the target plan_stance asked target_fn for (a foothold may have moved the plan's)
-        target = plan.target_next if foothold is None else \
-            target_fn(plan.t_next_touchdown, 1 - leg)
-        self._plans[key] = (plan, target.tobytes())
+        if target is None:  # the target plan_stance asked for (a foothold may move the plan's)
+            target = tuple(plan.target_next.tolist()) if foothold is None else \
+                target_fn(plan.t_next_touchdown, 1 - leg)
+        self._plans[key] = (plan, target)
         return plan
 
     def _foothold(self, leg: int, pos: np.ndarray, vel: np.ndarray,

@@ -16,7 +16,8 @@ from .vertical import VerticalPlan, plan_vertical
 
 
 TargetFn = Callable[[float, int], np.ndarray]
-"""(absolute touch-down time [s], leg) -> desired CoM position (2,) [m] at that touch-down."""
+"""(absolute touch-down time [s], leg) -> desired CoM position (2,) [m] at that touch-down
+(:func:`plan_stance_floats` also takes a tuple of two Python floats)."""
 
 
 class StanceGround(NamedTuple):
@@ -208,7 +209,8 @@ def plan_stance_floats(params: TemplateParams, nodes: CmpNodes, leg: int, t_star
                        foothold: FootholdFn | None = None, memo: VerticalMemo | None = None,
                        target: np.ndarray | None = None) -> StancePlan:
     """:func:`plan_stance` from the touch-down state as Python floats: ``pos_td`` [m] and
-    ``vel_td`` [m/s] are tuples of three floats each (the planner's own touch-down states)."""
+    ``vel_td`` [m/s] are tuples of three floats each (the planner's own touch-down states);
+    ``target_fn`` and ``target`` may give the target as a tuple (x, y) of Python floats."""
     T = params.stance_time
     x_td, y_td, z_td = pos_td
     xdot_td, ydot_td, zdot_td = vel_td
@@ -229,7 +231,7 @@ def plan_stance_floats(params: TemplateParams, nodes: CmpNodes, leg: int, t_star
                                                               z_stance, ground.next, z_apex)
     if target is None:
         target = target_fn(t_start + T + flight_time, 1 - leg)
-    x_target, y_target = floats(target)
+    x_target, y_target = target if type(target) is tuple else floats(target)
     (cx, cy), cmp_mean, cmp_rms = focus_with(focus, x_td, y_td, xdot_td, ydot_td,
                                              x_target, y_target)
     if foothold is not None:
@@ -242,10 +244,14 @@ def plan_stance_floats(params: TemplateParams, nodes: CmpNodes, leg: int, t_star
                                      float(probe_target[0]), float(probe_target[1]))
             slope = probe[0] - cmp_mean[0]
             target = np.asarray(target) + miss / slope
+            x_target, y_target = float(target[0]), float(target[1])
             (cx, cy), cmp_mean, cmp_rms = focus_with(focus, x_td, y_td, xdot_td, ydot_td,
-                                                     float(target[0]), float(target[1]))
-    coeffs = np.array(cx + cy + vertical.coeffs).reshape(3, 6)  # rows x, y, z: one conversion
+                                                     x_target, y_target)
+    # the plan's arrays from one conversion, as views of it: the coefficient rows x, y, z, the
+    # foot (x, y, z) and the next touch-down target (x, y)
+    arrays = np.array(cx + cy + vertical.coeffs + (cmp_mean[0], cmp_mean[1], z_stance,
+                                                   x_target, y_target))
+    coeffs = arrays[:18].reshape(3, 6)
     takeoff = coeffs.dot(nodes.end_rows)  # (3, 2): position and velocity at t_s = T_s
-    foot = np.array((cmp_mean[0], cmp_mean[1], z_stance))
-    return _new(StancePlan, (leg, t_start, T, coeffs, foot, cmp_rms, takeoff[:, 0],
-                             takeoff[:, 1], flight_time, dz_td, target, ground))
+    return _new(StancePlan, (leg, t_start, T, coeffs, arrays[18:21], cmp_rms, takeoff[:, 0],
+                             takeoff[:, 1], flight_time, dz_td, arrays[21:], ground))

@@ -115,6 +115,10 @@ class Joystick:
 
     def touchdown_target(self, horizon: float, leg: int, sway_offset: float) -> np.ndarray:
         """Desired CoM position (2,) [m] at a touch-down of ``leg`` ``horizon`` seconds ahead."""
+        return np.array(self.touchdown_xy(horizon, leg, sway_offset))
+
+    def touchdown_xy(self, horizon: float, leg: int, sway_offset: float) -> tuple[float, float]:
+        """:meth:`touchdown_target` as a tuple (x, y) of Python floats [m]."""
         vx, vy = self.vel.tolist()  # floats: faster than numpy's scalars, the same values
         x, y = self.pos.tolist()
         yaw0, yaw_rate = self.yaw, self.yaw_rate
@@ -127,7 +131,7 @@ class Joystick:
         dx, dy = scale * (c * vx - s * vy), scale * (s * vx + c * vy)
         yaw = yaw0 + yaw_rate * horizon
         offset = float(sway_offset) if leg == LEFT else -float(sway_offset)  # sway_sign * offset
-        return np.array((x + dx - sin(yaw) * offset, y + dy + cos(yaw) * offset))
+        return x + dx - sin(yaw) * offset, y + dy + cos(yaw) * offset
 
     def follow(self, com_xy: np.ndarray, horizon: float, leg: int, sway_offset: float,
                max_error: float) -> None:
