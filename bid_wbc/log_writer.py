@@ -10,6 +10,7 @@ import numpy as np
 
 from .estimation import RobotState
 from .log import FAULT_FIELDS, LogBuffer, multibody_fields
+from .sim.perturbations import NO_FORCE
 from .templates import TemplateCommand
 from .trackers import TrackerOutput
 
@@ -66,7 +67,8 @@ class LogWriter:
         foot_pos[k] = output.feet if output.feet is not None else state.true_feet
         if command.stance_leg >= 0:  # in flight the row keeps the buffer's zeros
             f_leg_des[k] = command.f_leg_des
-        f_ext_[k] = f_ext
+        if f_ext is not NO_FORCE:  # a tick without a push keeps the buffer's zeros
+            f_ext_[k] = f_ext
         foot_targets[k] = command.foot_targets
         target_legs[k, 0], target_legs[k, 1] = command.target_legs  # faster than the tuple
         joystick_pos[k] = joystick.pos

@@ -27,8 +27,9 @@ class ForceWindow:
                               "finite times with 0 <= start < end [s]")
 
 
-_NO_FORCE = np.zeros(3)
-_NO_FORCE.flags.writeable = False  # shared by every tick without a push
+NO_FORCE = np.zeros(3)
+NO_FORCE.flags.writeable = False
+"""The mean force of a tick without a push (3,) [N]: one read-only array for every such tick."""
 
 
 class ForceSchedule:
@@ -44,7 +45,7 @@ class ForceSchedule:
     def mean_force(self, t: float, dt: float) -> np.ndarray:
         """Mean external force (3,) [N] over [t, t + dt]: each window weighted by its overlap."""
         if t + dt <= self._start or t >= self._end:  # every overlap below is <= 0
-            return _NO_FORCE
+            return NO_FORCE
         total = None
         for window, force in zip(self.windows, self._forces):
             overlap = min(window.end, t + dt) - max(window.start, t)
@@ -52,5 +53,5 @@ class ForceSchedule:
                 if total is None:
                     total = np.zeros(3)
                 total += force * (min(overlap, dt) / dt)
-        return _NO_FORCE if total is None else total
+        return NO_FORCE if total is None else total
 
