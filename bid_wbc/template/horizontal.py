@@ -95,7 +95,10 @@ class FocusMoments(NamedTuple):
     ``stance_time`` T_s and ``t_cycle`` = T_s + T_f [s]; ``alpha4`` and ``d`` = alpha5 / alpha4
     of (18) in (p4, p5); ``k_rr``: alpha of (25); the covariances ``k_ta``, ``k_tb``, ``k_ab``,
     ``k_aa`` (23) of t_s and the CMP quintics A, B over the nodes and their means ``mean_a``,
-    ``mean_b``; ``t_mean`` and ``t_var``: mean and variance of t_s over the nodes.
+    ``mean_b``; ``t_mean`` and ``t_var``: mean and variance of t_s over the nodes; the
+    products of them that :func:`focus_with` uses for each stance: ``beta_p1`` and ``beta_c``,
+    beta / 2 of (25) per unit chidot_TD and per unit c, and ``p3_p4`` = -2 T_s, ``p3_p5`` =
+    10/3 T_s^2 of p3 = p3_p4 p4 - p3_p5 p5.
     """
 
     stance_time: float
@@ -111,6 +114,10 @@ class FocusMoments(NamedTuple):
     mean_b: float
     t_mean: float
     t_var: float
+    beta_p1: float
+    beta_c: float
+    p3_p4: float
+    p3_p5: float
 
 
 def focus_moments(z_coeffs, flight_time: float, nodes: CmpNodes,
@@ -152,8 +159,9 @@ def focus_moments(z_coeffs, flight_time: float, nodes: CmpNodes,
     alpha5 = -T**4 * (7.0 / 3.0 * T + 5.0 * Tf)  # (18) on p5
     d = alpha5 / alpha4  # p4 = c - d p5 on the constraint
     k_rr = k_bb - 2.0 * d * k_ab + d * d * k_aa  # alpha of (25): spread along the free direction
-    return _new(FocusMoments, (T, T + Tf, alpha4, d, k_rr, k_ta, k_tb, k_ab, k_aa, mean_a,
-                               mean_b, t_mean, nodes.t_var))  # FocusMoments(...), faster
+    return _new(FocusMoments, (  # FocusMoments(...), faster
+        T, T + Tf, alpha4, d, k_rr, k_ta, k_tb, k_ab, k_aa, mean_a, mean_b, t_mean, nodes.t_var,
+        k_tb - d * k_ta, k_ab - d * k_aa, -2.0 * T, 10.0 / 3.0 * T * T))
 
 
 def focus_with(m: FocusMoments, x_td: float, y_td: float, xdot_td: float, ydot_td: float,
@@ -163,9 +171,8 @@ def focus_with(m: FocusMoments, x_td: float, y_td: float, xdot_td: float, ydot_t
     ``xdot_td``, ``ydot_td`` [m/s]) towards the next touch-down target (``x_target``,
     ``y_target`` [m], (18)): the coefficient rows of x and y, the mean CMP and its RMS
     deviation, as tuples of plain floats."""
-    T, t_cycle, alpha4, d, k_rr, k_ta, k_tb, k_ab, k_aa, mean_a, mean_b, t_mean, tt = m
-    beta_p1, beta_c = k_tb - d * k_ta, k_ab - d * k_aa  # the same for x and y
-    p3_p4, p3_p5 = -2.0 * T, 10.0 / 3.0 * T * T
+    (_, t_cycle, alpha4, d, k_rr, k_ta, _, _, k_aa, mean_a, mean_b, t_mean, tt, beta_p1, beta_c,
+     p3_p4, p3_p5) = m  # beta_p1, beta_c: the same for x and y
     sqrt = math.sqrt
     # x, then y: the same operations for both axes
     c = (x_target - x_td - xdot_td * t_cycle) / alpha4

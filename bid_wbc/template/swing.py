@@ -49,15 +49,15 @@ def swing_values(lift_pos, target, t_lift: float, t_land: float, t: float,
     u = 1.0 - s
     blend = s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
     lift = 16.0 * lift_height * s * s * u * u
-    position = (x0 + (x1 - x0) * blend, y0 + (y1 - y0) * blend,
-                z0 + (z1 - z0) * blend + lift)
+    dx, dy, dz = x1 - x0, y1 - y0, z1 - z0
+    position = (x0 + dx * blend, y0 + dy * blend, z0 + dz * blend + lift)
     if not 0.0 < raw < 1.0:
         return position, None, None
     rate = 1.0 / duration
+    w = 1.0 - 2.0 * s
     d_blend = 30.0 * s * s * u * u * rate
-    dd_blend = 60.0 * s * u * (1.0 - 2.0 * s) * rate * rate
-    d_lift = 32.0 * lift_height * s * u * (1.0 - 2.0 * s) * rate
+    dd_blend = 60.0 * s * u * w * rate * rate
+    d_lift = 32.0 * lift_height * s * u * w * rate
     dd_lift = 32.0 * lift_height * (1.0 - 6.0 * s + 6.0 * s * s) * rate * rate
-    dx, dy, dz = x1 - x0, y1 - y0, z1 - z0
     return (position, (dx * d_blend, dy * d_blend, dz * d_blend + d_lift),
             (dx * dd_blend, dy * dd_blend, dz * dd_blend + dd_lift))
