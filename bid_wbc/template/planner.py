@@ -49,8 +49,13 @@ _FLIGHT, _STANCE = Phase.FLIGHT, Phase.STANCE
 _REST = (0.0, 0.0, 0.0)
 """Velocity and acceleration of a foot at rest (x, y, z)."""
 _KEPT_PLANS = 8
-"""Most stance plans :meth:`BidPlanner._plan_flat` keeps (the previews of one stance tick are
-two)."""
+"""Most next touch-down states :meth:`BidPlanner._touchdown_after` keeps (the previews of one
+stance tick use two)."""
+_KEPT_STATES = 64
+"""Most touch-down states :meth:`BidPlanner._plan_flat` keeps plans of (the previews of one
+stance tick are two)."""
+_KEPT_TARGETS = 32
+"""Most plans :meth:`BidPlanner._plan_flat` keeps of one touch-down state, by their targets."""
 
 
 class TemplateOutput(NamedTuple):
@@ -147,7 +152,7 @@ class BidPlanner:
         self.terrain = terrain if self.sole is None else self.sole.footholds(terrain)
         self._first_ground: float | None = None  # terrain: ground under the next foot [m]
         self._td_height = -np.inf  # terrain: CoM height of the predicted touch-down [m]
-        self._plans: dict[tuple, tuple[StancePlan, tuple]] = {}  # kept plans, see _plan_flat
+        self._plans: dict[tuple, tuple[float, dict]] = {}  # kept plans, see _plan_flat
         self._after: dict[int, tuple] = {}  # kept next touch-down states, see _touchdown_after
         self._target_at: tuple | None = None  # (t_now, the target function), see _target_xy
         self.reach = FootReach.of(params)  # None: the paper's template (no leg to reach with)
@@ -215,13 +220,14 @@ class BidPlanner:
         [m/s] (tuples of three Python floats), reusing an earlier plan of the same inputs.
 
         ``plan_stance`` is a pure function of ``(leg, t_start, pos, vel)`` and of the one
-        target it asks ``target_fn`` for, at the plan's next touch-down: a kept plan of the
-        same ``(leg, t_start [s], pos [m], vel [m/s])`` and heading (the reach is in its frame)
-        to the bit is returned when that target is still the same to the bit (``params`` and
-        ``nodes`` are the planner's, fixed); a plan at a sensed ``foot`` is not kept, nor one
-        from a state with a zero entry (0.0 and -0.0 are the same key).  The stance previews hit
-        (the same two plans every stance tick while the joystick's targets hold still); a
-        flight replan never does, so flight ticks plan without the bookkeeping.
+        target it asks ``target_fn`` for, at the plan's next touch-down (the same time for the
+        same inputs): a kept plan of the same ``(leg, t_start [s], pos [m], vel [m/s])`` and
+        heading (the reach is in its frame) to the bit is returned when that target is one it
+        was planned for, to the bit (``params`` and ``nodes`` are the planner's, fixed); a plan
+        at a sensed ``foot`` is not kept, nor one from a state or for a target with a zero entry
+        (0.0 and -0.0 are the same key).  The stance previews hit (the joystick's target at the
+        next touch-down moves by round-off from tick to tick, and often back); a flight replan
+        never does, so flight ticks plan without the bookkeeping.
         """
         target_fn = self._target_xy(t_now)
         timing = self.timing
@@ -235,21 +241,29 @@ class BidPlanner:
         joystick = self.joystick
         key = (leg, t_start, pos, vel, joystick.yaw, joystick.yaw_rate)
         kept = self._plans.get(key)
-        target = None
-        if kept is not None:
-            # the same inputs plan the same next touch-down time: its target, asked once; equal
-            # floats other than zeros (0.0 == -0.0) are the same to the bit
-            target = target_fn(kept[0].t_next_touchdown, 1 - leg)
-            if target == kept[1] and 0.0 not in target:
-                return kept[0]
-        plan = plan_stance_floats(params, nodes, leg, t_start, pos, vel, target_fn,
-                                  foothold=foothold, memo=memo, target=target)
-        if len(self._plans) >= _KEPT_PLANS:
-            self._plans.clear()
-        if target is None:  # the target plan_stance asked for (a foothold may move the plan's)
+        if kept is None:
+            plan = plan_stance_floats(params, nodes, leg, t_start, pos, vel, target_fn,
+                                      foothold=foothold, memo=memo)
+            # the target plan_stance asked for (a foothold may have moved the plan's)
             target = tuple(plan.target_next.tolist()) if foothold is None else \
                 target_fn(plan.t_next_touchdown, 1 - leg)
-        self._plans[key] = (plan, target)
+            if len(self._plans) >= _KEPT_STATES:
+                self._plans.clear()
+            self._plans[key] = (plan.t_next_touchdown, {} if 0.0 in target else {target: plan})
+            return plan
+        # the same inputs plan the same next touch-down time: its target, asked once; equal
+        # floats other than zeros (0.0 == -0.0) are the same to the bit
+        t_next, by_target = kept
+        target = target_fn(t_next, 1 - leg)
+        kept_target = 0.0 not in target
+        plan = by_target.get(target) if kept_target else None
+        if plan is None:
+            plan = plan_stance_floats(params, nodes, leg, t_start, pos, vel, target_fn,
+                                      foothold=foothold, memo=memo, target=target)
+            if kept_target:
+                if len(by_target) >= _KEPT_TARGETS:
+                    by_target.clear()
+                by_target[target] = plan
         return plan
 
     def _foothold(self, leg: int, pos: np.ndarray, vel: np.ndarray,
