@@ -164,13 +164,14 @@ class BidPlanner:
         yaw = self.joystick.yaw
         return np.array((-half * np.sin(yaw), half * np.cos(yaw), 0.0))
 
-    def _lift_height(self, leg: int, target: np.ndarray) -> float:
+    def _lift_height(self, leg: int, target: np.ndarray, z_lift: float | None = None) -> float:
         """Lift of the swing spline [m]: ``swing_height`` for a foot that lifted off the floor
         (within 1 cm of it), none for a foot that starts in the air (a multibody robot dropped
         from its apex).  On terrain the foot lifted off the ground and clears the height
         difference to its target as well: ``swing_height + |z_target - z_lift|``; a sole, and on
         terrain with obstacles the massless foot, clears the ground under its path
-        (:func:`swing_lift`)."""
+        (:func:`swing_lift`).  ``z_lift``: the height of ``lift_pos[leg]`` when the caller has
+        it as a float [m]."""
         if self.sole is not None:
             return swing_lift(self.terrain, self.lift_pos[leg], target, self.params.swing_height,
                               self.sole.radius)
@@ -179,7 +180,9 @@ class BidPlanner:
                 return swing_lift(self.terrain, self.lift_pos[leg], target,
                                   self.params.swing_height, 0.0)
             return self.params.swing_height + abs(float(target[2]) - self.lift_pos[leg, 2])
-        on_floor = self.lift_pos.item(leg, 2) <= self.params.z_floor + 0.01
+        if z_lift is None:
+            z_lift = self.lift_pos.item(leg, 2)
+        on_floor = z_lift <= self.params.z_floor + 0.01
         return self.params.swing_height if on_floor else 0.0
 
     def _target(self, t_now: float):
@@ -478,9 +481,10 @@ class BidPlanner:
                 leg = plan.leg
                 if stance is not None and leg == stance.leg:
                     continue
+                lift = lifts[leg]
                 refs[leg], vel, acc = swing_values(  # a plan's foot: a float64 array
-                    lifts[leg], plan.foot.tolist(), lift_time[leg], plan.t_start, t,
-                    self._lift_height(leg, plan.foot))
+                    lift, plan.foot.tolist(), lift_time[leg], plan.t_start, t,
+                    self._lift_height(leg, plan.foot, lift[2]))
                 if vel is not None:  # else the foot rests: zero velocity and acceleration
                     vels[leg], accs[leg] = vel, acc
                 if feet is not None and stance is None and plan is first \

@@ -92,11 +92,16 @@ class Joystick:
         """Advance the nominal path by ``dt`` [s] at the current commands (exact on the arc),
         then move shaped commands towards the typed ones by at most their rate times ``dt``."""
         vx, vy = self.vel.tolist()
-        dx, dy = _arc_displacement(self.yaw, vx, vy, self.yaw_rate, dt)
+        yaw, yaw_rate = self.yaw, self.yaw_rate
+        # _arc_displacement(yaw, vx, vy, yaw_rate, dt), written out (once a tick)
+        half = 0.5 * yaw_rate * dt
+        scale = dt * (sin(half) / half if abs(half) > 1e-9 else 1.0 - half * half / 6.0)
+        mid = yaw + half
+        c, s = cos(mid), sin(mid)
         pos = self.pos
         x, y = pos.tolist()
-        pos[0], pos[1] = x + dx, y + dy  # pos[i] += d on floats: the same sums
-        self.yaw += self.yaw_rate * dt
+        pos[0], pos[1] = x + scale * (c * vx - s * vy), y + scale * (s * vx + c * vy)  # += on floats
+        self.yaw = yaw + yaw_rate * dt
         if self.max_accel is not None:
             step = self.target_vel - self.vel
             size = math.hypot(step[0], step[1])
