@@ -19,6 +19,7 @@ import numpy as np
 from .assembly import build_run
 from .config import GAITS, ControllerConfig, load_controller
 from .errors import BidError, ConfigError, NoPlanError
+from .floats import floats
 from .log import save_log
 from .log_writer import LogWriter
 from .scenario import Scenario, load_scenario
@@ -128,13 +129,22 @@ def leg_length(state, command, feet: np.ndarray) -> float:
     """Distance from the true CoM to the stance foot (two feet: their middle) [m]."""
     foot = feet[command.stance_leg] if len(command.stance_legs) == 1 else feet.mean(axis=0)
     d = state.true_com_pos - foot
-    return math.sqrt(np.dot(d, d))  # np.dot: the BLAS dot product of @, with less overhead
+    return math.sqrt(d.dot(d))  # ndarray.dot: np.dot's BLAS product, without its dispatch
+
+
+_FLOAT64 = np.dtype(np.float64)
 
 
 def non_finite(command, output) -> bool:
     """Whether a tick's commands hold a non-finite force, torque or foot target."""
-    f = output.f_contact
-    total = f[0] + f[1] + f[2] + command.foot_targets.sum()
+    fx, fy, fz = floats(output.f_contact)  # the same sum as of numpy's scalars
+    targets = command.foot_targets
+    if type(targets) is np.ndarray and targets.dtype is _FLOAT64 and targets.shape == (2, 3):
+        # targets.sum() of six float64 entries: numpy adds them in order, from the first
+        (a, b, c), (d, e, f) = targets.tolist()
+        total = fx + fy + fz + (a + b + c + d + e + f)
+    else:
+        total = fx + fy + fz + targets.sum()
     if output.tau.size:  # the point mass has no torques (their sum, 0.0, changes nothing)
         total += output.tau.sum()
     return not math.isfinite(total)
@@ -149,15 +159,21 @@ def run_loop(parts, scenario: Scenario, writer: LogWriter, max_leg_length: float
     joystick, schedule = template.joystick, scenario.joystick
     pushes, dt = ForceSchedule(scenario.pushes), scenario.dt
     steps, max_leg = 0, 0.0
-    measured = plant.measure()
+    # the parts' methods, looked up once (the loop runs them every tick)
+    command_at, joystick_command, integrate = schedule.at, joystick.command, joystick.integrate
+    estimate, plan, track = estimator.estimate, template.step, tracker.command
+    mean_force, before_step, after_step = pushes.mean_force, writer.before_step, writer.after_step
+    step, measure, fell_why = plant.step, plant.measure, plant.fell
+    isfinite = math.isfinite
+    measured = measure()
     for k in range(scenario.n_ticks):
         t = k * dt
-        typed = schedule.at(t)
-        joystick.command(typed[:2], typed[2])
+        typed = command_at(t)
+        joystick_command(typed[:2], typed[2])
         try:
-            state = estimator.estimate(measured)
-            command = template.step(t, state)
-            output = tracker.command(t, state, command)
+            state = estimate(measured)
+            command = plan(t, state)
+            output = track(t, state, command)
         except BidError as exc:
             why = exc.reason if isinstance(exc, NoPlanError) else str(exc)
             return RunEnd("fell", f"t = {t:.3f} s: {why}", exc, t, steps, max_leg)
@@ -165,26 +181,27 @@ def run_loop(parts, scenario: Scenario, writer: LogWriter, max_leg_length: float
             steps += command.t_stance == 0.0
             feet = output.feet if output.feet is not None else state.true_feet
             length = leg_length(state, command, feet)
-            max_leg = max(max_leg, length)
+            if length > max_leg:  # max(max_leg, length), without the call
+                max_leg = length
             if max_leg_length is not None and length > max_leg_length:
                 return RunEnd("fell", f"t = {t:.3f} s: leg length {length:.3f} m exceeds "
                               f"max_leg_length = {max_leg_length:g} m", None, t, steps, max_leg)
         if non_finite(command, output):
             return RunEnd("fell", f"t = {t:.3f} s: non-finite force, torque or foot target",
                           None, t, steps, max_leg)
-        f_ext = pushes.mean_force(t, dt)
-        writer.before_step(k, t, state, command, output, typed, f_ext)
-        plant.step(output.command, f_ext)
-        joystick.integrate(dt)
-        measured = plant.measure()
-        writer.after_step(k, state, output, plant, measured)
+        f_ext = mean_force(t, dt)
+        before_step(k, t, state, command, output, typed, f_ext)
+        step(output.command, f_ext)
+        integrate(dt)
+        measured = measure()
+        after_step(k, state, output, plant, measured)
         if on_tick is not None:
             on_tick(writer.row(k))
         q, v = measured.q, measured.v
-        if not math.isfinite(np.dot(q, q) + np.dot(v, v)):
+        if not isfinite(q.dot(q) + v.dot(v)):  # ndarray.dot: np.dot without its dispatch
             fell = "non-finite state"
         else:
-            fell = plant.fell(measured)
+            fell = fell_why(measured)
         if fell is not None:
             return RunEnd("fell", f"t = {t + dt:.3f} s: {fell}", None, t + dt, steps, max_leg)
     return RunEnd("ok", "", None, None, steps, max_leg)

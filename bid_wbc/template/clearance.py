@@ -71,7 +71,9 @@ def swing_lift(terrain, lift_pos: np.ndarray, target: np.ndarray, swing_height: 
     return swing_height + max(need, 0.0)
 
 
-WINDOWS = ((0.0, 1.0), (0.15, 1.0), (0.3, 1.0))
+PAPER_WINDOW = (0.0, 1.0)
+"""The swing's horizontal blend over the whole swing (the paper's spline)."""
+WINDOWS = (PAPER_WINDOW, (0.15, 1.0), (0.3, 1.0))
 """The windows of s over which :func:`swing_shape` may run the horizontal blend: the foot may
 rise first.  Windows ending before s = 1 (the foot moving before it comes down) made
 biped3d's stairs fall at 10.2 s and its hurdles at 3.9 s (a heel on the first hurdle)."""
@@ -140,3 +142,18 @@ def obstacle_lift(obstacles, lift_pos: np.ndarray, target: np.ndarray, radius: f
             if lift > 1e-6:
                 need = max(need, (patch.height - (z0 + (z1 - z0) * beta)) / lift)
     return need
+
+
+def terrain_swing_shape(terrain, sole_radius: float | None, lift_pos: np.ndarray,
+                        target: np.ndarray, swing_height: float) -> tuple[float, tuple[float, float]]:
+    """The lift h [m] and the window of s of the horizontal blend of a swing on terrain from
+    ``lift_pos`` to ``target`` (3,) [m]: a sole of radius ``sole_radius`` [m] clears the ground
+    under its path, rising first where a rim lies near its lift-off (:func:`swing_shape`); on
+    terrain with obstacles the massless foot (no sole) clears what lies under its path
+    (:func:`swing_lift`); else the foot clears the height difference to its target as well as
+    ``swing_height``: h = swing_height + |z_target - z_lift|."""
+    if sole_radius is not None:
+        return swing_shape(terrain, lift_pos, target, swing_height, sole_radius)
+    if terrain.obstacles:
+        return swing_lift(terrain, lift_pos, target, swing_height, 0.0), PAPER_WINDOW
+    return swing_height + abs(float(target[2]) - float(lift_pos[2])), PAPER_WINDOW

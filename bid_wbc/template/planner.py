@@ -7,38 +7,32 @@ plans the stance after it, so both upcoming foot targets are known at every tick
 At touch-down the stance is planned once from the measured state and then played back as
 feed-forward in t_s, as in the paper; during stance the two stances after it are previewed.
 With ``template.replan_stance`` (off by default) the rest of the stance is replanned each tick
-from the measured state to the take-off state the touch-down plan chose, so it does not fight
-the dead-beat plan but keeps its take-off (:mod:`bid_wbc.template.replan`): unperturbed it is
-the same stance, after a push it still takes off as planned where the leg can apply the
-replanned force, and it is frozen in the last 10 % of the stance, where the replan's gains
-grow without bound.  With a point foot (projection (29)) the horizontal part of a correction
-is mostly projected away, so there the replan mainly corrects the vertical motion; on the
-multibody robots the whole-body QP does not apply it either and most of them fall with the
-option on (see the module).
+from the measured state towards the take-off state the touch-down plan chose
+(:mod:`bid_wbc.template.replan`, which says where it helps: on the multibody robots most runs
+fall with it on).
 
 With a ``terrain`` (:mod:`bid_wbc.template.ground`) every height is measured from the ground
 under the foot it concerns instead of the flat ``template.z_floor``, the foot targets move to
 footholds and the touch-down must be sensed (``foot_contact`` and ``feet`` given to
-:meth:`BidPlanner.step`).
+:meth:`BidPlanner.step`); the leg's reach and the bounded corrections apply there too.
 """
 from __future__ import annotations
-
-from typing import NamedTuple
 
 import numpy as np
 
 from ..config import TemplateParams
 from ..errors import ConfigError, NoPlanError
-from ..floats import new_named_tuple as _new
-from .clearance import swing_lift, swing_shape
-from .flight import predict_touchdown, touchdown_height
+from ..floats import floats, new_named_tuple as _new
+from .clearance import PAPER_WINDOW, terrain_swing_shape
+from .flight import predict_touchdown, touchdown_floats, touchdown_height
 from .ground import plan_on_terrain
 from .horizontal import CmpNodes
+from .output import TemplateOutput
 from .phase import Phase, PhaseMachine, other_leg
 from .path import planned_path
-from .reach import FootReach
+from .reach import FootReach, within
 from .replan import expected_state, push_only, replan_stance, replanning
-from .stance import StancePlan, VerticalMemo, plan_stance
+from .stance import StancePlan, VerticalMemo, plan_stance_floats
 from .sole import Sole
 from .steering import LEFT, RIGHT, Joystick
 from .swing import swing_state, swing_values
@@ -46,57 +40,16 @@ from .timing import StanceTiming
 
 
 _FLIGHT, _STANCE = Phase.FLIGHT, Phase.STANCE
-_PAPER_WINDOW = (0.0, 1.0)
-"""The swing's horizontal blend over the whole swing (the paper's spline)."""
+_REST = (0.0, 0.0, 0.0)
+"""Velocity and acceleration of a foot at rest (x, y, z)."""
 _KEPT_PLANS = 8
-"""Most stance plans :meth:`BidPlanner._plan_flat` keeps (the previews of one stance tick are
-two)."""
-
-
-class TemplateOutput(NamedTuple):
-    """What the template commands for the tick [t, t + dt].
-
-    ``f_com_des`` (3,) [N]: desired CoM force (28), the tick mean; ``f_leg_des`` (3,) [N]: the
-    desired leg force from (1); ``foot_targets`` (2, 3) [m]: the two upcoming foot targets, next
-    first, and ``target_legs`` (2,) their legs; ``foot_refs`` (2, 3) [m]: reference position of
-    the left and right foot (stance foot held, swing foot on its spline), ``foot_vel`` [m/s] and
-    ``foot_acc`` [m/s^2] its analytic derivatives; ``stance_legs``: the feet in stance (both
-    with ``gait = "two_feet"``; ``stance_leg`` then alternates as the template's leg does); ``com_td_target`` (3,) [m]: the CoM
-    position planned for the next touch-down (in flight: the one the last stance planned);
-    ``stance``: the plan of the current stance (or None in flight); ``preview``: the two
-    upcoming stance plans.  The Raibert baseline (:class:`bid_wbc.baseline.RaibertPlanner`)
-    plans no stance: its ``stance`` is None and its ``preview`` the two expected steps
-    (:class:`bid_wbc.baseline.prediction.PredictedStep`).
-    """
-
-    phase: Phase
-    stance_leg: int
-    t_stance: float
-    t_flight: float
-    f_com_des: np.ndarray
-    f_leg_des: np.ndarray
-    foot_targets: np.ndarray
-    target_legs: tuple[int, int]
-    foot_refs: np.ndarray
-    stance: StancePlan | None
-    preview: tuple[StancePlan, StancePlan]
-    foot_vel: np.ndarray
-    foot_acc: np.ndarray
-    stance_legs: tuple[int, ...]
-    com_td_target: np.ndarray
-
-
-def _within(centre: np.ndarray, radius: float):
-    """The foothold function that moves a mean CMP (2,) [m] to within ``radius`` [m] of
-    ``centre`` (2,) [m] along the line between them."""
-    def foothold(cmp_mean: np.ndarray) -> tuple[float, float]:
-        miss = np.asarray(cmp_mean, dtype=float) - centre
-        size = float(np.hypot(*miss))
-        if size <= radius:
-            return float(cmp_mean[0]), float(cmp_mean[1])
-        point = centre + miss * (radius / size)
-        return float(point[0]), float(point[1])
-    return foothold
+"""Most next touch-down states :meth:`BidPlanner._touchdown_after` keeps (the previews of one
+stance tick use two)."""
+_KEPT_STATES = 64
+"""Most touch-down states :meth:`BidPlanner._plan_flat` keeps plans of (the previews of one
+stance tick are two)."""
+_KEPT_TARGETS = 32
+"""Most plans :meth:`BidPlanner._plan_flat` keeps of one touch-down state, by their targets."""
 
 
 class BidPlanner:
@@ -123,6 +76,7 @@ class BidPlanner:
         # flat floor: each stance's T_s from its touch-down speed (template.timing)
         self.timing = StanceTiming(params, self.nodes, self._verticals, dt)
         self.gravity_force = np.array([0.0, 0.0, -params.mass * params.gravity])  # m g (1)
+        self._gravity_force = self.gravity_force.tolist()
         leg = LEFT if params.first_stance_leg == "left" else RIGHT
         self.machine = PhaseMachine(dt=dt, stance_time=params.stance_time, next_leg=leg)
         self.stance: StancePlan | None = None
@@ -139,14 +93,16 @@ class BidPlanner:
         self.lift_pos = np.array(foot_start, dtype=float).reshape(2, 3)
         self.lift_time = np.array([t0, t0])
         self._td_target: np.ndarray | None = None
+        self._td_of: StancePlan | None = None  # the stance _td_target and _td_velocity are of
         self._td_velocity: np.ndarray | None = None  # planned CoM velocity (2,) at touch-down
         self._expected: tuple[np.ndarray, np.ndarray] | None = None  # replan_stance: see replan
         self.sole = sole if terrain is not None else None
         self.terrain = terrain if self.sole is None else self.sole.footholds(terrain)
         self._first_ground: float | None = None  # terrain: ground under the next foot [m]
         self._td_height = -np.inf  # terrain: CoM height of the predicted touch-down [m]
-        self._plans: dict[tuple, tuple[StancePlan, bytes]] = {}  # kept plans, see _plan_flat
+        self._plans: dict[tuple, tuple[float, dict]] = {}  # kept plans, see _plan_flat
         self._after: dict[int, tuple] = {}  # kept next touch-down states, see _touchdown_after
+        self._target_at: tuple | None = None  # (t_now, the target function), see _target_xy
         self.reach = FootReach.of(params)  # None: the paper's template (no leg to reach with)
 
     def _foot_offset(self, leg: int) -> np.ndarray:
@@ -156,26 +112,22 @@ class BidPlanner:
         yaw = self.joystick.yaw
         return np.array((-half * np.sin(yaw), half * np.cos(yaw), 0.0))
 
-    def _swing_shape(self, leg: int, target: np.ndarray) -> tuple[float, tuple[float, float]]:
+    def _swing_shape(self, leg: int, target: np.ndarray, z_lift: float | None = None
+                     ) -> tuple[float, tuple[float, float]]:
         """Lift h [m] of the swing spline and the window of s of its horizontal blend
         (:func:`~bid_wbc.template.swing.swing_values`): ``swing_height`` for a foot that lifted
         off the floor (within 1 cm of it), none for a foot that starts in the air (a multibody
-        robot dropped from its apex), the paper's window (0, 1).  On terrain the foot lifted off the ground and
-        clears the height difference to its target as well: ``swing_height + |z_target -
-        z_lift|``; a sole, and on terrain with obstacles the massless foot, clears the ground
-        under its path (:func:`swing_lift`), a sole rising first or coming down last where a rim
-        lies near its lift-off or its target (:func:`swing_shape`)."""
-        if self.sole is not None:
-            return swing_shape(self.terrain, self.lift_pos[leg], target,
-                               self.params.swing_height, self.sole.radius)
+        robot dropped from its apex), the paper's window (0, 1); on terrain
+        :func:`~bid_wbc.template.clearance.terrain_swing_shape`.  ``z_lift``: the height of
+        ``lift_pos[leg]`` when the caller has it as a float [m]."""
         if self.terrain is not None:
-            if self.terrain.obstacles:  # the massless foot clears what lies under its path
-                return swing_lift(self.terrain, self.lift_pos[leg], target,
-                                  self.params.swing_height, 0.0), _PAPER_WINDOW
-            return (self.params.swing_height + abs(float(target[2]) - self.lift_pos[leg, 2]),
-                    _PAPER_WINDOW)
-        on_floor = self.lift_pos[leg, 2] <= self.params.z_floor + 0.01
-        return (self.params.swing_height if on_floor else 0.0), _PAPER_WINDOW
+            return terrain_swing_shape(self.terrain, None if self.sole is None else
+                                       self.sole.radius, self.lift_pos[leg], target,
+                                       self.params.swing_height)
+        if z_lift is None:
+            z_lift = self.lift_pos.item(leg, 2)
+        on_floor = z_lift <= self.params.z_floor + 0.01
+        return (self.params.swing_height if on_floor else 0.0), PAPER_WINDOW
 
     def _target(self, t_now: float):
         joystick, sway = self.joystick, self.sway
@@ -184,12 +136,27 @@ class BidPlanner:
             return joystick.touchdown_target(t_td - t_now, leg, sway)
         return target
 
+    def _target_xy(self, t_now: float):
+        """:meth:`_target` giving the target as a tuple (x, y) of Python floats [m] (the flat
+        floor's plans), kept for the plans of the tick at ``t_now`` [s]."""
+        kept = self._target_at
+        if kept is not None and kept[0] == t_now:
+            return kept[1]
+        touchdown_xy, sway = self.joystick.touchdown_xy, self.sway
+
+        def target(t_td: float, leg: int) -> tuple[float, float]:
+            return touchdown_xy(t_td - t_now, leg, sway)
+        self._target_at = (t_now, target)
+        return target
+
     def _plan(self, leg: int, t_start: float, pos: np.ndarray, vel: np.ndarray,
               t_now: float, z_ground: float | None = None, z_next: float | None = None,
               foot: np.ndarray | None = None, prefer: bool = False,
               prior: np.ndarray | None = None) -> StancePlan:
         if self.terrain is None:
-            return self._plan_flat(leg, t_start, pos, vel, t_now, foot)
+            x, y, z = floats(pos)
+            xdot, ydot, zdot = floats(vel)
+            return self._plan_flat(leg, t_start, (x, y, z), (xdot, ydot, zdot), t_now, foot)
         reach = None if foot is not None or self.reach is None else \
             self._foothold(leg, pos, vel, None, t_start - t_now, self.params.stance_time)
         near_foot = None if foot is None or self.params.sensed_foot_tolerance is None else \
@@ -202,39 +169,56 @@ class BidPlanner:
                                                                  float(prior[1])),
                                near_foot=near_foot)
 
-    def _plan_flat(self, leg: int, t_start: float, pos: np.ndarray, vel: np.ndarray,
+    def _plan_flat(self, leg: int, t_start: float, pos: tuple, vel: tuple,
                    t_now: float, foot: np.ndarray | None = None) -> StancePlan:
-        """:func:`plan_stance` on the flat floor, reusing an earlier plan of the same inputs.
+        """:func:`plan_stance` on the flat floor from the touch-down state ``pos`` [m], ``vel``
+        [m/s] (tuples of three Python floats), reusing an earlier plan of the same inputs.
 
         ``plan_stance`` is a pure function of ``(leg, t_start, pos, vel)`` and of the one
-        target it asks ``target_fn`` for, at the plan's next touch-down: a kept plan of the
-        same ``(leg, t_start [s], pos [m], vel [m/s])`` and heading (the reach is in its frame)
-        to the bit is returned when that target is still the same to the bit (``params`` and
-        ``nodes`` are the planner's, fixed); a plan at a sensed ``foot`` is not kept.  The
-        stance previews hit (the same two plans every stance tick while the joystick's targets
-        hold still); a flight replan never does, so flight ticks plan without the bookkeeping.
+        target it asks ``target_fn`` for, at the plan's next touch-down (the same time for the
+        same inputs): a kept plan of the same ``(leg, t_start [s], pos [m], vel [m/s])`` and
+        heading (the reach is in its frame) to the bit is returned when that target is one it
+        was planned for, to the bit (``params`` and ``nodes`` are the planner's, fixed); a plan
+        at a sensed ``foot`` is not kept, nor one from a state or for a target with a zero entry
+        (0.0 and -0.0 are the same key).  The stance previews hit (the joystick's target at the
+        next touch-down moves by round-off from tick to tick, and often back); a flight replan
+        never does, so flight ticks plan without the bookkeeping.
         """
-        target_fn = self._target(t_now)
-        params, nodes, memo = self.timing.for_velocity(vel)
+        target_fn = self._target_xy(t_now)
+        timing = self.timing
+        params, nodes, memo = timing.base if timing.fixed else timing.for_velocity(vel)
         foothold = None if foot is None and self.reach is None else \
             self._foothold(leg, pos, vel, foot, t_start - t_now, params.stance_time)
-        if self.machine.phase is not _STANCE or foot is not None:
-            return plan_stance(params, nodes, leg, t_start, pos, vel, target_fn,
-                               foothold=foothold, memo=memo)
+        if self.machine.phase is not _STANCE or foot is not None \
+                or 0.0 in pos or 0.0 in vel:
+            return plan_stance_floats(params, nodes, leg, t_start, pos, vel, target_fn,
+                                      foothold=foothold, memo=memo)
         joystick = self.joystick
-        key = (leg, t_start, pos.tobytes(), vel.tobytes(), joystick.yaw, joystick.yaw_rate)
+        key = (leg, t_start, pos, vel, joystick.yaw, joystick.yaw_rate)
         kept = self._plans.get(key)
-        if kept is not None and (target_fn(kept[0].t_next_touchdown, 1 - leg).tobytes()
-                                 == kept[1]):
-            return kept[0]
-        plan = plan_stance(params, nodes, leg, t_start, pos, vel, target_fn,
-                           foothold=foothold, memo=memo)
-        if len(self._plans) >= _KEPT_PLANS:
-            self._plans.clear()
-        # the target plan_stance asked target_fn for (a foothold may have moved the plan's)
-        target = plan.target_next if foothold is None else \
-            target_fn(plan.t_next_touchdown, 1 - leg)
-        self._plans[key] = (plan, target.tobytes())
+        if kept is None:
+            plan = plan_stance_floats(params, nodes, leg, t_start, pos, vel, target_fn,
+                                      foothold=foothold, memo=memo)
+            # the target plan_stance asked for (a foothold may have moved the plan's)
+            target = tuple(plan.target_next.tolist()) if foothold is None else \
+                target_fn(plan.t_next_touchdown, 1 - leg)
+            if len(self._plans) >= _KEPT_STATES:
+                self._plans.clear()
+            self._plans[key] = (plan.t_next_touchdown, {} if 0.0 in target else {target: plan})
+            return plan
+        # the same inputs plan the same next touch-down time: its target, asked once; equal
+        # floats other than zeros (0.0 == -0.0) are the same to the bit
+        t_next, by_target = kept
+        target = target_fn(t_next, 1 - leg)
+        kept_target = 0.0 not in target
+        plan = by_target.get(target) if kept_target else None
+        if plan is None:
+            plan = plan_stance_floats(params, nodes, leg, t_start, pos, vel, target_fn,
+                                      foothold=foothold, memo=memo, target=target)
+            if kept_target:
+                if len(by_target) >= _KEPT_TARGETS:
+                    by_target.clear()
+                by_target[target] = plan
         return plan
 
     def _foothold(self, leg: int, pos: np.ndarray, vel: np.ndarray,
@@ -245,7 +229,7 @@ class BidPlanner:
         plan; a small miss is left to the QP's centre of pressure), within the leg's reach
         (``reach_*``), or anywhere (None: the paper)."""
         if foot is not None:
-            return _within(np.asarray(foot[:2], dtype=float), self.params.sensed_foot_tolerance)
+            return within(np.asarray(foot[:2], dtype=float), self.params.sensed_foot_tolerance)
         if self.reach is None:
             return None
         yaw = self.joystick.yaw + self.joystick.yaw_rate * horizon  # the heading at touch-down
@@ -255,22 +239,24 @@ class BidPlanner:
         pos, vel = self._touchdown_after(plan)
         if self.terrain is None:  # the flat floor: _plan's first case
             return self._plan_flat(1 - plan.leg, plan.t_next_touchdown, pos, vel, t_now)
+        pos, vel = np.array(pos), np.array(vel)
         if plan.ground is None:
             return self._plan(other_leg(plan.leg), plan.t_next_touchdown, pos, vel, t_now,
                               prior=plan.foot)
         return self._plan(other_leg(plan.leg), plan.t_next_touchdown, pos, vel, t_now,
                           plan.ground.next, prior=plan.foot)
 
-    def _touchdown_after(self, plan: StancePlan) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`StancePlan.next_touchdown_state` of ``plan``; in stance, kept for the plans
+    def _touchdown_after(self, plan: StancePlan) -> tuple[tuple, tuple]:
+        """:meth:`StancePlan.next_touchdown_floats` of ``plan``; in stance, kept for the plans
         the previews use again at every tick (the current stance, the first preview)."""
         if self.machine.phase is not _STANCE:
-            return plan.next_touchdown_state(self.params.gravity)
+            return plan.next_touchdown_floats(self.params.gravity)
         kept = self._after.get(id(plan))
         if kept is None or kept[0] is not plan:
             if len(self._after) >= _KEPT_PLANS:
                 self._after.clear()
-            kept = self._after[id(plan)] = (plan, *plan.next_touchdown_state(self.params.gravity))
+            kept = self._after[id(plan)] = (plan,
+                                            *plan.next_touchdown_floats(self.params.gravity))
         return kept[1], kept[2]
 
     def _replan_flight_on_terrain(self, t: float, com_pos: np.ndarray,
@@ -301,19 +287,26 @@ class BidPlanner:
                       com_vel: np.ndarray) -> tuple[StancePlan, StancePlan]:
         """The flight-tick replan (Sec. III-F): predict the touch-down from the current state
         (3)-(7), plan the next stance, predict its take-off and flight, plan the one after."""
-        p = self.params
         if self.terrain is not None:
             first = self._replan_flight_on_terrain(t, com_pos, com_vel)
             return first, self._next_after(first, t)
-        td = predict_touchdown(com_pos, com_vel, p.z_floor, p.touchdown_height, p.apex_td_min,
-                               p.gravity)
-        self._td_height = p.z_floor + td.dz_touchdown
+        return self._replan_flat(t, floats(com_pos), floats(com_vel))
+
+    def _replan_flat(self, t: float, com_pos, com_vel) -> tuple[StancePlan, StancePlan]:
+        """:meth:`replan_flight` on the flat floor from the CoM state as floats (three each,
+        [m], [m/s])."""
+        p = self.params
+        dt_td, pos_td, vel_td, dz_td = touchdown_floats(
+            com_pos, com_vel, p.z_floor, p.touchdown_height, p.apex_td_min,
+            p.gravity)  # predict_touchdown on floats
+        self._td_height = p.z_floor + dz_td
         if p.velocity_error_max is not None:
-            self._absorb(td.vel)
+            self._absorb(np.array(vel_td))
         if p.path_error_max is not None:
-            self._follow(td.pos, td.dt_touchdown, self.machine.next_leg)
-        first = self._plan_flat(self.machine.next_leg, t + td.dt_touchdown, td.pos, td.vel, t)
-        return first, self._next_after(first, t)
+            self._follow(np.array(pos_td), dt_td, self.machine.next_leg)
+        first = self._plan_flat(self.machine.next_leg, t + dt_td, pos_td, vel_td, t)
+        pos_td, vel_td = first.next_touchdown_floats(p.gravity)  # _next_after(first, t)
+        return first, self._plan_flat(1 - first.leg, first.t_next_touchdown, pos_td, vel_td, t)
 
     def _absorb(self, vel_td: np.ndarray) -> None:
         """With ``velocity_error_max``, a touch-down velocity ``vel_td`` [m/s] that differs from
@@ -346,7 +339,8 @@ class BidPlanner:
         """
         p = self.params
         machine = self.machine
-        z, zdot = float(com_pos[2]), float(com_vel[2])
+        pos_floats, vel_floats = floats(com_pos), floats(com_vel)
+        z, zdot = pos_floats[2], vel_floats[2]
         terrain = self.terrain
         if terrain is not None and (foot_contact is None or feet is None):
             raise ConfigError("terrain", terrain.kind, "the template on terrain needs the sensed "
@@ -398,29 +392,36 @@ class BidPlanner:
                     self._first_ground = None
                 machine.stance_time = self.stance.stance_time  # T_s of this stance (its plan's)
 
-        if machine.phase is _STANCE:
+        phase = machine.phase
+        if phase is _STANCE:
             t_s = machine.t_stance
             replan = p.replan_stance and replanning(t_s, machine.stance_time, self.dt)
             if replan:
                 self.stance = replan_stance(self.stance, t_s, com_pos, com_vel, self._expected)
             stance = self.stance
             t_end = min(t_s + self.dt, machine.stance_time)
-            acc = stance.mean_com_acceleration(t_s, t_end, self.dt)
-            f_com = p.mass * acc
             if p.replan_stance:
+                acc = stance.mean_com_acceleration(t_s, t_end, self.dt)
                 self._expected = expected_state(com_pos, com_vel, acc, self.dt)
-                f_com = push_only(f_com, self.gravity_force)
-            f_leg = f_com - self.gravity_force  # (1)
+                f_com = push_only(p.mass * acc, self.gravity_force)
+                f_leg = f_com - self.gravity_force  # (1)
+            else:  # m acc and F_CoM - m g (1) entry by entry: the array expressions' numbers
+                ax, ay, az = stance.mean_com_acceleration_xyz(t_s, t_end, self.dt)
+                mass, (gx, gy, gz) = p.mass, self._gravity_force
+                fx, fy, fz = mass * ax, mass * ay, mass * az
+                f_com = np.array((fx, fy, fz))
+                f_leg = np.array((fx - gx, fy - gy, fz - gz))
             first = self._next_after(stance, t)
             second = self._next_after(first, t)
         else:
             stance = None
-            first, second = self.replan_flight(t, com_pos, com_vel)
+            first, second = self.replan_flight(t, com_pos, com_vel) if terrain is not None \
+                else self._replan_flat(t, pos_floats, vel_floats)
             # no leg force in flight: F_CoM = m g, F_leg = F_CoM - m g = 0 (1)
             f_com, f_leg = self.gravity_force.copy(), np.zeros(3)
 
-        foot_refs, foot_vel, foot_acc = np.empty((2, 3)), np.zeros((2, 3)), np.zeros((2, 3))
         if two_feet:
+            foot_refs, foot_vel, foot_acc = np.empty((2, 3)), np.zeros((2, 3)), np.zeros((2, 3))
             for leg in (LEFT, RIGHT):
                 if stance is not None:
                     foot_refs[leg] = stance.foot + self._foot_offset(leg)
@@ -431,6 +432,10 @@ class BidPlanner:
                         self._swing_shape(leg, first.foot)[0])
             stance_legs = (LEFT, RIGHT) if stance is not None else ()
         else:
+            # (x, y, z) of each foot as floats, each (2, 3) array made at once below; the first
+            # and the second plan are of the two legs, a stance's second is the stance leg
+            refs, vels, accs = [None, None], [_REST, _REST], [_REST, _REST]
+            lifts, lift_time = self.lift_pos.tolist(), self.lift_time.tolist()
             # on terrain the swing meets its ground with a downward speed (swing.py)
             landing_speed = 0.0 if terrain is None else p.swing_landing_speed
             margin = None if terrain is None else p.landing_leg_margin
@@ -438,45 +443,52 @@ class BidPlanner:
                 leg = plan.leg
                 if stance is not None and leg == stance.leg:
                     continue
-                lift, window = self._swing_shape(leg, plan.foot)
-                foot_refs[leg], vel, acc = swing_values(
-                    self.lift_pos[leg], plan.foot, float(self.lift_time[leg]), plan.t_start, t,
-                    lift, landing_speed, window)
+                lift = lifts[leg]
+                height, window = self._swing_shape(leg, plan.foot, lift[2])
+                refs[leg], vel, acc = swing_values(  # a plan's foot: a float64 array
+                    lift, plan.foot.tolist(), lift_time[leg], plan.t_start, t, height,
+                    landing_speed, window)
                 if vel is not None:  # else the foot rests: zero velocity and acceleration
-                    foot_vel[leg], foot_acc[leg] = vel, acc
+                    vels[leg], accs[leg] = vel, acc
                 if feet is not None and stance is None and plan is first \
                         and z < self._td_height:
                     # late: no contact where the touch-down was planned (lower ground, a swing
                     # foot that lags); the leg keeps its touch-down length and the foot reaches
                     # down with the falling CoM until it touches
-                    foot_refs[leg, 2] -= self._td_height - z
+                    x, y, z_foot = refs[leg]
+                    refs[leg] = (x, y, z_foot - (self._td_height - z))
                 if margin is not None and stance is None and plan is first:
                     # early: the landing foot no further below the CoM than its touch-down
                     # length and the margin, falling with the CoM
                     low = z - p.touchdown_height - margin
-                    if foot_refs[leg, 2] < low:
-                        foot_refs[leg, 2] = low
-                        foot_vel[leg, 2] = zdot
-                        foot_acc[leg, 2] = -p.gravity
+                    x, y, z_foot = refs[leg]
+                    if z_foot < low:
+                        refs[leg] = (x, y, low)
+                        vels[leg] = (vels[leg][0], vels[leg][1], zdot)
+                        accs[leg] = (accs[leg][0], accs[leg][1], -p.gravity)
             if stance is not None:
-                foot_refs[stance.leg] = stance.foot
+                refs[stance.leg] = stance.foot.tolist()
+            foot_refs, foot_vel, foot_acc = np.array(refs), np.array(vels), np.array(accs)
             stance_legs = (stance.leg,) if stance is not None else ()
         if stance is not None:
-            self._td_target, td_velocity = stance.next_touchdown_state(p.gravity)
-            self._td_velocity = td_velocity[:2]
+            if self._td_of is not stance:  # its next touch-down state, kept by _next_after
+                pos_td, vel_td = self._touchdown_after(stance)
+                self._td_target, self._td_velocity = np.array(pos_td), np.array(vel_td[:2])
+                self._td_of = stance
             td_target = self._td_target
         elif self._td_target is not None:
             td_target = self._td_target
         else:  # the first flight: no stance has planned a touch-down yet
             td_target = first.coeffs[:, 0].copy()
 
-        foot_targets = np.empty((2, 3))
-        foot_targets[0], foot_targets[1] = first.foot, second.foot
-        phase = machine.phase
+        foot_targets = np.array((first.foot, second.foot))
+        if phase is _STANCE:
+            leg, t_stance, t_flight = machine.next_leg, t_s, machine.t_flight
+        else:
+            leg, t_stance, t_flight = -1, machine.t_stance, machine.t_flight
         out = _new(TemplateOutput, (  # TemplateOutput(...), the fields in their order
-            phase, machine.next_leg if phase is _STANCE else -1, machine.t_stance,
-            machine.t_flight, f_com, f_leg, foot_targets, (first.leg, second.leg), foot_refs,
-            stance, (first, second), foot_vel, foot_acc, stance_legs, td_target))
+            phase, leg, t_stance, t_flight, f_com, f_leg, foot_targets, (first.leg, second.leg),
+            foot_refs, stance, (first, second), foot_vel, foot_acc, stance_legs, td_target))
         machine.advance()
         return out
 

@@ -71,3 +71,16 @@ class FootReach(NamedTuple):
             return (float(origin[0] + c * x_in - s * y_in),
                     float(origin[1] + s * x_in + c * y_in))
         return foothold
+
+
+def within(centre: np.ndarray, radius: float):
+    """The foothold function that moves a mean CMP (2,) [m] to within ``radius`` [m] of
+    ``centre`` (2,) [m] along the line between them."""
+    def foothold(cmp_mean: np.ndarray) -> tuple[float, float]:
+        miss = np.asarray(cmp_mean, dtype=float) - centre
+        size = float(np.hypot(*miss))
+        if size <= radius:
+            return float(cmp_mean[0]), float(cmp_mean[1])
+        point = centre + miss * (radius / size)
+        return float(point[0]), float(point[1])
+    return foothold

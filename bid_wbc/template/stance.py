@@ -16,7 +16,8 @@ from .vertical import VerticalPlan, plan_vertical
 
 
 TargetFn = Callable[[float, int], np.ndarray]
-"""(absolute touch-down time [s], leg) -> desired CoM position (2,) [m] at that touch-down."""
+"""(absolute touch-down time [s], leg) -> desired CoM position (2,) [m] at that touch-down
+(:func:`plan_stance_floats` also takes a tuple of two Python floats)."""
 
 
 class StanceGround(NamedTuple):
@@ -72,11 +73,16 @@ class StancePlan(NamedTuple):
 
     def next_touchdown_state(self, gravity: float) -> tuple[np.ndarray, np.ndarray]:
         """CoM position and velocity at the next touch-down (ballistic flight (3), (4))."""
+        pos, vel = self.next_touchdown_floats(gravity)
+        return np.array(pos), np.array(vel)
+
+    def next_touchdown_floats(self, gravity: float) -> tuple[tuple, tuple]:
+        """:meth:`next_touchdown_state` as two tuples (x, y, z) of Python floats [m], [m/s]."""
         tf = self.flight_time
         x, y, z = self.takeoff_pos.tolist()
         xdot, ydot, zdot = self.takeoff_vel.tolist()
-        pos = np.array((x + xdot * tf, y + ydot * tf, z + zdot * tf - 0.5 * gravity * tf * tf))
-        return pos, np.array((xdot, ydot, zdot - gravity * tf))
+        return ((x + xdot * tf, y + ydot * tf, z + zdot * tf - 0.5 * gravity * tf * tf),
+                (xdot, ydot, zdot - gravity * tf))
 
     def com_acceleration(self, t_s: float) -> np.ndarray:
         """Planned CoM acceleration (3,) [m/s^2] at time in stance ``t_s`` (F_CoM,des / m, (28))."""
@@ -89,10 +95,17 @@ class StancePlan(NamedTuple):
         would leave a per-tick error that accumulates over the stance):
         (v(t1) - v(t0)) / dt with t1 = min(t0 + dt, T_s).
         """
-        # velocity_row(t1) - velocity_row(t0), entry by entry; np.dot: the BLAS product of @
+        return np.array(self.mean_com_acceleration_xyz(t0, t1, dt))
+
+    def mean_com_acceleration_xyz(self, t0: float, t1: float,
+                                  dt: float) -> tuple[float, float, float]:
+        """:meth:`mean_com_acceleration` as three floats (x, y, z) [m/s^2], the same numbers."""
+        # velocity_row(t1) - velocity_row(t0), entry by entry; ndarray.dot: the BLAS product of
+        # np.dot and @, with less call overhead; then / dt entry by entry
         rows = (0.0, 0.0, 2.0 * t1 - 2.0 * t0, 3.0 * t1 * t1 - 3.0 * t0 * t0,
                 4.0 * t1**3 - 4.0 * t0**3, 5.0 * t1**4 - 5.0 * t0**4)
-        return np.dot(self.coeffs, np.array(rows)) / dt
+        ax, ay, az = self.coeffs.dot(np.array(rows)).tolist()
+        return ax / dt, ay / dt, az / dt
 
     def com_path(self, n: int) -> np.ndarray:
         """The planned stance CoM path sampled at n points, (n, 3) [m]."""
@@ -125,8 +138,8 @@ def stance_vertical(params: TemplateParams, nodes: CmpNodes, z_td: float, zdot_t
                              params.touchdown_height, params.apex_td_min, g)  # (7)
     flight_time = time_to_touchdown(vertical.z_takeoff, vertical.zdot_takeoff,
                                     z_next + dz_td, g)  # (5), (6)
-    return StanceVertical(vertical, dz_td, flight_time,
-                          focus_moments(vertical.coeffs, flight_time, nodes, z_stance))
+    return _new(StanceVertical, (vertical, dz_td, flight_time,  # StanceVertical(...), faster
+                                 focus_moments(vertical.coeffs, flight_time, nodes, z_stance)))
 
 
 class VerticalMemo:
@@ -165,7 +178,8 @@ def plan_stance(params: TemplateParams, nodes: CmpNodes, leg: int, t_start: floa
                 pos_td: np.ndarray, vel_td: np.ndarray, target_fn: TargetFn,
                 ground: StanceGround | None = None,
                 foothold: FootholdFn | None = None,
-                memo: VerticalMemo | None = None) -> StancePlan:
+                memo: VerticalMemo | None = None,
+                target: np.ndarray | None = None) -> StancePlan:
     """Plan the stance of ``leg`` that starts at ``t_start`` from the touch-down state.
 
     Vertical first (8)-(17), then the flight time T_f of the following flight from the take-off
@@ -179,26 +193,47 @@ def plan_stance(params: TemplateParams, nodes: CmpNodes, leg: int, t_start: floa
     for x and y, so one probe plan gives the slope and a third plan the exact solution.
 
     ``memo``: a :class:`VerticalMemo` of the same ``params`` and ``nodes`` (the flat floor), to
-    take the vertical part of the plan from; the plan is the same.
+    take the vertical part of the plan from; the plan is the same.  ``target``: the value of
+    ``target_fn(t_next_td, next leg)`` when the caller has it already (it is not asked again).
     """
-    T = params.stance_time
-    if ground is None:
-        z_stance, z_next, z_apex = params.z_floor, params.z_floor, params.z_apex_des
-    else:
-        z_stance, z_next = ground.stance, ground.next
-        z_apex = ground.apex + (params.apex_height if ground.apex_height is None
-                                else ground.apex_height)
     x_td, y_td, z_td = floats(pos_td)
     xdot_td, ydot_td, zdot_td = floats(vel_td)
-    if memo is not None and ground is None and memo.params is params and memo.nodes is nodes:
-        vertical, dz_td, flight_time, focus = memo.get(z_td, zdot_td)
+    return plan_stance_floats(params, nodes, leg, t_start, (x_td, y_td, z_td),
+                              (xdot_td, ydot_td, zdot_td), target_fn, ground, foothold, memo,
+                              target)
+
+
+def plan_stance_floats(params: TemplateParams, nodes: CmpNodes, leg: int, t_start: float,
+                       pos_td: tuple[float, float, float], vel_td: tuple[float, float, float],
+                       target_fn: TargetFn, ground: StanceGround | None = None,
+                       foothold: FootholdFn | None = None, memo: VerticalMemo | None = None,
+                       target: np.ndarray | None = None) -> StancePlan:
+    """:func:`plan_stance` from the touch-down state as Python floats: ``pos_td`` [m] and
+    ``vel_td`` [m/s] are tuples of three floats each (the planner's own touch-down states);
+    ``target_fn`` and ``target`` may give the target as a tuple (x, y) of Python floats."""
+    T = params.stance_time
+    x_td, y_td, z_td = pos_td
+    xdot_td, ydot_td, zdot_td = vel_td
+    if ground is None:
+        z_stance = params.z_floor
+        if memo is not None and memo.params is params and memo.nodes is nodes:
+            # memo.get(z_td, zdot_td), its kept values looked up here first
+            vertical, dz_td, flight_time, focus = memo._kept.get((z_td, zdot_td)) \
+                or memo.get(z_td, zdot_td)
+        else:
+            vertical, dz_td, flight_time, focus = stance_vertical(
+                params, nodes, z_td, zdot_td, z_stance, z_stance, params.z_apex_des)
     else:
+        z_stance = ground.stance
+        z_apex = ground.apex + (params.apex_height if ground.apex_height is None
+                                else ground.apex_height)
         vertical, dz_td, flight_time, focus = stance_vertical(params, nodes, z_td, zdot_td,
-                                                              z_stance, z_next, z_apex)
-    next_leg = 1 - leg
-    target = target_fn(t_start + T + flight_time, next_leg)
+                                                              z_stance, ground.next, z_apex)
+    if target is None:
+        target = target_fn(t_start + T + flight_time, 1 - leg)
+    x_target, y_target = target if type(target) is tuple else floats(target)
     (cx, cy), cmp_mean, cmp_rms = focus_with(focus, x_td, y_td, xdot_td, ydot_td,
-                                             float(target[0]), float(target[1]))
+                                             x_target, y_target)
     if foothold is not None:
         goal = np.array(foothold(np.array(cmp_mean)), dtype=float)
         miss = goal - np.array(cmp_mean)
@@ -209,10 +244,14 @@ def plan_stance(params: TemplateParams, nodes: CmpNodes, leg: int, t_start: floa
                                      float(probe_target[0]), float(probe_target[1]))
             slope = probe[0] - cmp_mean[0]
             target = np.asarray(target) + miss / slope
+            x_target, y_target = float(target[0]), float(target[1])
             (cx, cy), cmp_mean, cmp_rms = focus_with(focus, x_td, y_td, xdot_td, ydot_td,
-                                                     float(target[0]), float(target[1]))
-    coeffs = np.array((cx, cy, vertical.coeffs))
-    takeoff = np.dot(coeffs, nodes.end_rows)  # (3, 2): position and velocity at t_s = T_s
-    foot = np.array((cmp_mean[0], cmp_mean[1], z_stance))
-    return _new(StancePlan, (leg, t_start, T, coeffs, foot, tuple(cmp_rms), takeoff[:, 0],
-                             takeoff[:, 1], flight_time, dz_td, target, ground))
+                                                     x_target, y_target)
+    # the plan's arrays from one conversion, as views of it: the coefficient rows x, y, z, the
+    # foot (x, y, z) and the next touch-down target (x, y)
+    arrays = np.array(cx + cy + vertical.coeffs + (cmp_mean[0], cmp_mean[1], z_stance,
+                                                   x_target, y_target))
+    coeffs = arrays[:18].reshape(3, 6)
+    takeoff = coeffs.dot(nodes.end_rows)  # (3, 2): position and velocity at t_s = T_s
+    return _new(StancePlan, (leg, t_start, T, coeffs, arrays[18:21], cmp_rms, takeoff[:, 0],
+                             takeoff[:, 1], flight_time, dz_td, arrays[21:], ground))

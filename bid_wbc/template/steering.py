@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from math import cos, sin
 
 import numpy as np
 
@@ -91,11 +92,16 @@ class Joystick:
         """Advance the nominal path by ``dt`` [s] at the current commands (exact on the arc),
         then move shaped commands towards the typed ones by at most their rate times ``dt``."""
         vx, vy = self.vel.tolist()
-        dx, dy = _arc_displacement(self.yaw, vx, vy, self.yaw_rate, dt)
+        yaw, yaw_rate = self.yaw, self.yaw_rate
+        # _arc_displacement(yaw, vx, vy, yaw_rate, dt), written out (once a tick)
+        half = 0.5 * yaw_rate * dt
+        scale = dt * (sin(half) / half if abs(half) > 1e-9 else 1.0 - half * half / 6.0)
+        mid = yaw + half
+        c, s = cos(mid), sin(mid)
         pos = self.pos
-        pos[0] += dx
-        pos[1] += dy
-        self.yaw += self.yaw_rate * dt
+        x, y = pos.tolist()
+        pos[0], pos[1] = x + scale * (c * vx - s * vy), y + scale * (s * vx + c * vy)  # += on floats
+        self.yaw = yaw + yaw_rate * dt
         if self.max_accel is not None:
             step = self.target_vel - self.vel
             size = math.hypot(step[0], step[1])
@@ -114,13 +120,23 @@ class Joystick:
 
     def touchdown_target(self, horizon: float, leg: int, sway_offset: float) -> np.ndarray:
         """Desired CoM position (2,) [m] at a touch-down of ``leg`` ``horizon`` seconds ahead."""
+        return np.array(self.touchdown_xy(horizon, leg, sway_offset))
+
+    def touchdown_xy(self, horizon: float, leg: int, sway_offset: float) -> tuple[float, float]:
+        """:meth:`touchdown_target` as a tuple (x, y) of Python floats [m]."""
         vx, vy = self.vel.tolist()  # floats: faster than numpy's scalars, the same values
+        x, y = self.pos.tolist()
         yaw0, yaw_rate = self.yaw, self.yaw_rate
-        dx, dy = _arc_displacement(yaw0, vx, vy, yaw_rate, horizon)
+        # _arc_displacement(yaw0, vx, vy, yaw_rate, horizon), written out (the planner asks
+        # for two targets a tick)
+        half = 0.5 * yaw_rate * horizon
+        scale = horizon * (sin(half) / half if abs(half) > 1e-9 else 1.0 - half * half / 6.0)
+        mid = yaw0 + half
+        c, s = cos(mid), sin(mid)
+        dx, dy = scale * (c * vx - s * vy), scale * (s * vx + c * vy)
         yaw = yaw0 + yaw_rate * horizon
         offset = float(sway_offset) if leg == LEFT else -float(sway_offset)  # sway_sign * offset
-        x, y = self.pos.tolist()
-        return np.array((x + dx - math.sin(yaw) * offset, y + dy + math.cos(yaw) * offset))
+        return x + dx - sin(yaw) * offset, y + dy + cos(yaw) * offset
 
     def follow(self, com_xy: np.ndarray, horizon: float, leg: int, sway_offset: float,
                max_error: float) -> None:

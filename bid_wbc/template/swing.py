@@ -42,8 +42,8 @@ def swing_state(lift_pos: np.ndarray, target: np.ndarray, t_lift: float, t_land:
     spline of the module docstring and its analytic time derivatives for the current target
     and landing time (not differences of positions: the target moves at every replan).
     Before lift-off and after landing the foot rests (zero velocity and acceleration)."""
-    position, velocity, acceleration = swing_values(lift_pos, target, t_lift, t_land, t,
-                                                    lift_height)
+    position, velocity, acceleration = swing_values(floats(lift_pos), floats(target), t_lift,
+                                                    t_land, t, lift_height)
     if velocity is None:
         return np.array(position), np.zeros(3), np.zeros(3)
     return np.array(position), np.array(velocity), np.array(acceleration)
@@ -57,25 +57,27 @@ def swing_values(lift_pos, target, t_lift: float, t_land: float, t: float,
     into its own arrays; the velocity and acceleration are None (zero) when the foot rests.
     ``landing_speed`` V [m/s]: the landing term of the module docstring (0: none);
     ``window`` (a, e): the horizontal blend runs from s = a to s = e (:func:`horizontal_time`;
-    (0, 1): the paper's spline)."""
+    (0, 1): the paper's spline).  ``lift_pos`` and ``target``: (x, y, z) [m] as three Python
+    floats each."""
     duration = t_land - t_lift
     raw = 1.0 if duration <= 0.0 else (t - t_lift) / duration
-    s = min(max(raw, 0.0), 1.0)
-    x0, y0, z0 = floats(lift_pos)
-    x1, y1, z1 = floats(target)
+    s = 0.0 if raw < 0.0 else raw
+    s = 1.0 if s > 1.0 else s  # min(max(raw, 0.0), 1.0), without the two calls
+    x0, y0, z0 = lift_pos
+    x1, y1, z1 = target
     u = 1.0 - s
     blend = s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
     lift = 16.0 * lift_height * s * s * u * u
-    position = (x0 + (x1 - x0) * blend, y0 + (y1 - y0) * blend,
-                z0 + (z1 - z0) * blend + lift)
+    dx, dy, dz = x1 - x0, y1 - y0, z1 - z0
+    position = (x0 + dx * blend, y0 + dy * blend, z0 + dz * blend + lift)
     if not 0.0 < raw < 1.0:
         return position, None, None
     rate = 1.0 / duration
+    w = 1.0 - 2.0 * s
     d_blend = 30.0 * s * s * u * u * rate
-    dd_blend = 60.0 * s * u * (1.0 - 2.0 * s) * rate * rate
-    d_lift = 32.0 * lift_height * s * u * (1.0 - 2.0 * s) * rate
+    dd_blend = 60.0 * s * u * w * rate * rate
+    d_lift = 32.0 * lift_height * s * u * w * rate
     dd_lift = 32.0 * lift_height * (1.0 - 6.0 * s + 6.0 * s * s) * rate * rate
-    dx, dy, dz = x1 - x0, y1 - y0, z1 - z0
     d_xy, dd_xy = d_blend, dd_blend
     start, end = window
     if start or end != 1.0:
