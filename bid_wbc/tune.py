@@ -66,6 +66,7 @@ class LegGeometry:
     force_bound: float       # largest vertical force of one foot the joints hold at the posture [N]
     limiting_joint: str      # the joint that sets force_bound
     ankle_limit: float       # smallest torque limit of the pitch joints below the knee [N m]
+    upper_joints: int = 0    # actuated joints outside the legs (an upper body: waist, arms, head)
 
 
 @dataclass
@@ -155,7 +156,9 @@ def leg_geometry(robot) -> LegGeometry:
         foot_spacing=float(abs(feet[0][1] - feet[1][1])),
         foot_length=float(np.ptp(points[:, 0])) if len(points) else 0.0,
         force_bound=float(force_bound), limiting_joint=limiting,
-        ankle_limit=min(_ankle_limit(robot, data, leg) for leg in legs))
+        ankle_limit=min(_ankle_limit(robot, data, leg) for leg in legs),
+        upper_joints=len(robot.actuated_joints) - sum(model.joints[j].nv for leg in legs
+                                                       for j in leg))
 
 
 # ----------------------------------------------------------------- the template's values
@@ -253,6 +256,10 @@ def _template_table(robot, geo: LegGeometry, gait: str, tuned: Tuned) -> Table:
 
 
 # ----------------------------------------------------------------- the whole-body QP's values
+UPPER_BODY_POSTURE = 1e-3
+"""``w_posture`` of a robot with actuated joints outside its legs.  Hopping in place on both feet
+with tune's controller, Talos (example-robot-data, 93 kg, 32 such joints) tilted 10.7 degrees
+and drifted 13 cm in 6 s with biped3d's 1e-4, 2.1 degrees and 3.9 cm with 1e-3."""
 _WEIGHTS = {"w_momentum": 1.0, "w_angular_momentum": 5.0, "w_torso": 1.0, "w_swing_foot": 1.0,
             "w_posture": 1e-4, "reg_acceleration": 1e-6, "reg_force": 1e-6, "reg_torque": 1e-6}
 _STIFFNESS = {"angular_momentum_kp": 400.0, "torso_kp": 200.0, "swing_kp": 900.0,
@@ -273,6 +280,10 @@ def _wbc_tables(robot, geo: LegGeometry, gait: str) -> list[Table]:
     source = "biped3d.toml" if gait == "alternating" else "biped3d_hop.toml"
     w = Table("wbc")
     for key, value in _WEIGHTS.items():
+        if key == "w_posture" and geo.upper_joints:
+            w.add(key, UPPER_BODY_POSTURE, f"{geo.upper_joints} actuated joints outside the legs, "
+                  f"which only the posture task holds (biped3d, legs alone: {value:g})")
+            continue
         w.add(key, value, f"dimensionless, as {source}")
     for key, value in _STIFFNESS.items():
         w.add(key, _round(value * rate ** 2), f"[1/s^2]: biped3d's {value:g} x g / leg over "

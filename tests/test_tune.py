@@ -67,6 +67,61 @@ def test_tuned_two_feet_hops_in_place_on_biped3d_point(tmp_path, monkeypatch, ca
     assert tilt_deg(log)[log["t"] > 1.0].max() < 10.0
 
 
+TALOS = """description = "PAL Robotics' Talos humanoid (example-robot-data), written by a test"
+urdf = { package = "example-robot-data", path = "robots/talos_data/robots/talos_full_v2.urdf" }
+root_joint = "free_flyer"
+
+[frames]
+left_sole = { parent = "leg_left_6_link", xyz = [0.0, 0.0, -0.107] }
+right_sole = { parent = "leg_right_6_link", xyz = [0.0, 0.0, -0.107] }
+
+[contact]
+model = "rigid_foot"
+foot_frames = { left = "left_sole", right = "right_sole" }
+mu = 0.8
+max_leg_force = 5000.0
+points = { left = [[0.1, 0.065, 0.0], [0.1, -0.065, 0.0], [-0.1, 0.065, 0.0], [-0.1, -0.065, 0.0]], right = [[0.1, 0.065, 0.0], [0.1, -0.065, 0.0], [-0.1, 0.065, 0.0], [-0.1, -0.065, 0.0]] }
+
+[posture.joints]
+leg_left_3_joint = -0.3
+leg_left_4_joint = 0.6
+leg_left_5_joint = -0.3
+leg_right_3_joint = -0.3
+leg_right_4_joint = 0.6
+leg_right_5_joint = -0.3
+"""
+"""A robot.toml for a URDF of example-robot-data the project ships no robot or controller for:
+Talos (93 kg, 44 actuated joints), its soles 0.2 x 0.13 m (the URDF's feet collide as meshes,
+so the contact points are listed), its knees bent 0.6 rad."""
+
+
+def test_tune_hops_a_robot_the_project_does_not_ship(tmp_path, monkeypatch):
+    """``bid-wbc tune FOLDER --gait two_feet --out talos.toml`` on the robot.toml above, then
+    ``bid-wbc run --robot FOLDER --controller talos.toml --speed 0,0 --duration 6``: it hops
+    in place for 6 s, 10+ hops, each apex from the 3rd within 3 cm of the tuned design, the CoM
+    within 10 cm of its start, tilt < 10 degrees after 1 s, no QP fallback, torques within the
+    URDF's limits."""
+    folder = tmp_path / "talos"
+    folder.mkdir()
+    (folder / "robot.toml").write_text(TALOS)
+    monkeypatch.chdir(tmp_path)
+    assert main(["tune", str(folder), "--gait", "two_feet", "--out", "talos.toml"]) == 0
+    design = load_controller(tmp_path / "talos.toml").template.apex_height
+    status = main(["run", "--robot", str(folder), "--controller", "talos.toml", "--speed", "0,0",
+                   "--duration", "6", "--quiet", "--out", "out"])
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert status == 0 and summary["status"] == "ok", summary["reason"]
+    log = dict(np.load(tmp_path / "out" / "log.npz"))
+    heights = apexes(log)
+    assert len(heights) >= 10
+    assert np.all(np.abs(heights[2:] - design) < 0.03), (design, heights)
+    assert np.abs(log["com_pos"][:, :2] - log["com_pos"][0, :2]).max() < 0.10
+    assert tilt_deg(log)[log["t"] > 1.0].max() < 10.0
+    assert np.all(log["qp_status"] != 2)
+    limits = load_robot(folder).torque_limits
+    assert np.all(np.abs(log["tau"]) <= limits * (1 + 1e-9))
+
+
 def test_run_without_a_shipped_controller_uses_a_tuned_one(tmp_path, capsys):
     folder = tmp_path / "mybiped"
     shutil.copytree(data_dir("robots") / "biped3d", folder)
