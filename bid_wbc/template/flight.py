@@ -57,13 +57,16 @@ def predict_touchdown(pos: np.ndarray, vel: np.ndarray, z_floor: float, dz_td_de
 
 
 def touchdown_floats(pos, vel, z_floor: float, dz_td_des: float, apex_td_min: float,
-                     gravity: float) -> tuple[float, tuple, tuple, float]:
+                     gravity: float, dz_td: float | None = None
+                     ) -> tuple[float, tuple, tuple, float]:
     """:func:`predict_touchdown` on Python floats: ``pos``, ``vel`` three floats each [m],
     [m/s]; returns (dt_touchdown [s], CoM position (x, y, z) [m] and velocity [m/s] at the
-    touch-down as tuples of floats, dz_touchdown [m])."""
+    touch-down as tuples of floats, dz_touchdown [m]).  ``dz_td``: Delta z_TD (7) of this
+    state when the caller has it (:func:`touchdown_height` with the same arguments)."""
     x, y, z = pos
     xdot, ydot, zdot = vel
-    dz_td = touchdown_height(z, zdot, z_floor, dz_td_des, apex_td_min, gravity)
+    if dz_td is None:
+        dz_td = touchdown_height(z, zdot, z_floor, dz_td_des, apex_td_min, gravity)
     dt = time_to_touchdown(z, zdot, z_floor + dz_td, gravity)
     return (dt, (x + xdot * dt, y + ydot * dt, z + zdot * dt - 0.5 * gravity * dt * dt),  # (3)
             (xdot, ydot, zdot - gravity * dt), dz_td)  # (4)

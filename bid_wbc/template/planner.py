@@ -335,13 +335,14 @@ class BidPlanner:
             return first, self._next_after(first, t)
         return self._replan_flat(t, floats(com_pos), floats(com_vel))
 
-    def _replan_flat(self, t: float, com_pos, com_vel) -> tuple[StancePlan, StancePlan]:
+    def _replan_flat(self, t: float, com_pos, com_vel,
+                     dz_td: float | None = None) -> tuple[StancePlan, StancePlan]:
         """:meth:`replan_flight` on the flat floor from the CoM state as floats (three each,
-        [m], [m/s])."""
+        [m], [m/s]); ``dz_td``: its touch-down height (7) [m] when the caller has it."""
         p = self.params
         dt_td, pos_td, vel_td, dz_td = touchdown_floats(
             com_pos, com_vel, p.z_floor, p.touchdown_height, p.apex_td_min,
-            p.gravity)  # predict_touchdown on floats
+            p.gravity, dz_td)  # predict_touchdown on floats
         self._td_height = p.z_floor + dz_td
         if p.velocity_error_max is not None:
             self._absorb(np.array(vel_td))
@@ -394,6 +395,7 @@ class BidPlanner:
             raise NoPlanError(f"CoM at z = {z:.4g} m is at or below the floor z = {z_floor:g} m",
                               {"com_pos": np.array(com_pos), "com_vel": np.array(com_vel)})
         two_feet = self.two_feet
+        dz_td = None  # Delta z_TD (7) of this state, on the flat floor's flight ticks
         if machine.stance_over():
             for leg in ((LEFT, RIGHT) if two_feet else (self.stance.leg,)):
                 if feet is not None:
@@ -457,7 +459,7 @@ class BidPlanner:
         else:
             stance = None
             first, second = self.replan_flight(t, com_pos, com_vel) if terrain is not None \
-                else self._replan_flat(t, pos_floats, vel_floats)
+                else self._replan_flat(t, pos_floats, vel_floats, dz_td)
             # no leg force in flight: F_CoM = m g, F_leg = F_CoM - m g = 0 (1)
             f_com, f_leg = self.gravity_force.copy(), np.zeros(3)
 
