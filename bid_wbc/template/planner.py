@@ -51,7 +51,7 @@ _REST = (0.0, 0.0, 0.0)
 _KEPT_PLANS = 8
 """Most next touch-down states :meth:`BidPlanner._touchdown_after` keeps (the previews of one
 stance tick use two)."""
-_KEPT_STATES = 64
+_KEPT_STATES = 16
 """Most touch-down states :meth:`BidPlanner._plan_flat` keeps plans of (the previews of one
 stance tick are two)."""
 _KEPT_TARGETS = 32
