@@ -118,11 +118,12 @@ def assert_no_fallback_and_torques_within_limits(log, robot: str) -> None:
     assert np.all(np.abs(log["tau"]) <= limits * (1 + 1e-9)), "a torque beyond the URDF's effort"
 
 
-def assert_one_foot_each_stance_alternating(log) -> None:
-    """MuJoCo's contacts: never both feet on the ground, and the foot on the ground in the
-    middle of each stance is the other one than in the stance before."""
+def assert_one_foot_each_stance_alternating(log, after: float = 0.0) -> None:
+    """MuJoCo's contacts: never both feet on the ground from ``after`` [s] on (a robot that
+    starts standing on both feet: its first take-off), and the foot on the ground in the middle
+    of each stance is the other one than in the stance before."""
     contact = log["foot_contact"].astype(bool)
-    assert not contact.all(axis=1).any(), "never both feet on the ground"
+    assert not contact[log["t"] >= after].all(axis=1).any(), "never both feet on the ground"
     feet = [int(np.flatnonzero(contact[(a + b) // 2])[0]) for a, b in stances(log)]
     assert all(x != y for x, y in zip(feet, feet[1:])), "the stance feet must alternate"
 

@@ -99,16 +99,31 @@ def _g1_run(tmp_path, extra: str):
 def test_g1_runs_on_alternating_legs(tmp_path):
     """``bid-wbc run --robot g1 --controller g1_run --speed 1,0 --duration 20`` from standing
     (controllers/g1_run.toml: tune's alternating controller with the overrides of
-    controllers/overrides/g1_run.toml): no fall, one foot on the ground in each stance, left and
-    right in turn, the last 10 s' mean speed within 10 % of 1 m/s, slip < 1.5 cm, no QP
-    fallback, torques within the URDF's limits.  (Not yet the G1's running row: its touch-down
-    CoM is 8 cm behind the template's target on average and the torso tilts 10.5 degrees,
-    docs/robots.md.)"""
+    controllers/overrides/g1_run.toml): the G1's running row at 1 m/s for this controller: no
+    fall, one foot on the ground in each stance (after the first 0.1 s, standing on both), left
+    and right in turn, the last 10 s' mean
+    speed within 10 % of 1 m/s; after the first 3 s the touch-down CoM within 5 cm of the
+    template's target on average, slip < 1.5 cm, tilt < 10 degrees; no QP fallback, torques
+    within the URDF's limits.  (``--robot g1`` without ``--controller`` is g1.toml, the two-foot
+    hopper, docs/robots.md.)"""
     log = _g1_run(tmp_path, " --duration 20")
     assert len(mm.stances(log)) >= 60
-    mm.assert_one_foot_each_stance_alternating(log)
+    mm.assert_one_foot_each_stance_alternating(log, after=0.1)  # it starts on both feet
     assert abs(mm.mean_speed_last(log, 10.0) - 1.0) < 0.1
+    times, com_error, _ = mm.touchdown_errors(log)
+    assert com_error[times >= 3.0].mean() < 0.05
     assert max(mm.slips(log, skip=2)) < 0.015
+    assert mm.tilt_deg(log)[log["t"] >= 3.0].max() < 10.0
+    assert np.all(log["qp_status"] != 2)
+    check_torques(log, "g1")
+
+
+def test_g1_running_turns(tmp_path):
+    """``bid-wbc run --robot g1 --controller g1_run --speed 1,0 --yaw-rate 0.5 --duration 12``:
+    no fall, no QP fallback, torques within the URDF's limits.  (The row's stride-averaged
+    heading within 0.1 rad does not hold yet: 0.13 rad, docs/robots.md.)"""
+    log = _g1_run(tmp_path, " --yaw-rate 0.5 --duration 12")
+    assert float(log["t"][-1]) > 11.99
     assert np.all(log["qp_status"] != 2)
     check_torques(log, "g1")
 
