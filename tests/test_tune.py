@@ -49,13 +49,14 @@ def test_every_value_has_a_comment_and_the_file_loads(tmp_path):
             assert "#" in line, line
 
 
-def test_tuned_two_feet_hops_in_place_on_biped3d_point(tmp_path, monkeypatch, capsys):
-    monkeypatch.chdir(tmp_path)
-    assert main(["tune", "biped3d_point", "--out", "x.toml", "--gait", "two_feet"]) == 0
-    printed = capsys.readouterr().out
-    assert "stance" in printed and "wrote x.toml" in printed
+def _tune_and_hop(tmp_path, robot: str) -> dict:
+    """``bid-wbc tune ROBOT --gait two_feet --out x.toml``, then ``bid-wbc run --robot ROBOT
+    --controller x.toml --speed 0,0 --duration 6``, in ``tmp_path`` (the working folder): the
+    run ended ok with 10+ hops, each apex from the 3rd within 3 cm of the tuned design, the CoM
+    within 10 cm of its start, tilt < 10 degrees after 1 s; returns the log."""
+    assert main(["tune", robot, "--out", "x.toml", "--gait", "two_feet"]) == 0
     design = load_controller(tmp_path / "x.toml").template.apex_height
-    status = main(["run", "--robot", "biped3d_point", "--controller", "x.toml", "--speed", "0,0",
+    status = main(["run", "--robot", robot, "--controller", "x.toml", "--speed", "0,0",
                    "--duration", "6", "--quiet", "--out", "out"])
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert status == 0 and summary["status"] == "ok", summary["reason"]
@@ -63,8 +64,16 @@ def test_tuned_two_feet_hops_in_place_on_biped3d_point(tmp_path, monkeypatch, ca
     heights = apexes(log)
     assert len(heights) >= 10
     assert np.all(np.abs(heights[2:] - design) < 0.03), (design, heights)
-    assert np.abs(log["com_pos"][:, :2]).max() < 0.10      # in place
+    assert np.abs(log["com_pos"][:, :2] - log["com_pos"][0, :2]).max() < 0.10  # in place
     assert tilt_deg(log)[log["t"] > 1.0].max() < 10.0
+    return log
+
+
+def test_tuned_two_feet_hops_in_place_on_biped3d_point(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    _tune_and_hop(tmp_path, "biped3d_point")
+    printed = capsys.readouterr().out
+    assert "stance" in printed and "wrote x.toml" in printed
 
 
 TALOS = """description = "PAL Robotics' Talos humanoid (example-robot-data), written by a test"
@@ -96,8 +105,8 @@ so the contact points are listed), its knees bent 0.6 rad."""
 
 
 def test_tune_hops_a_robot_the_project_does_not_ship(tmp_path, monkeypatch):
-    """``bid-wbc tune FOLDER --gait two_feet --out talos.toml`` on the robot.toml above, then
-    ``bid-wbc run --robot FOLDER --controller talos.toml --speed 0,0 --duration 6``: it hops
+    """``bid-wbc tune FOLDER --gait two_feet --out x.toml`` on the robot.toml above, then
+    ``bid-wbc run --robot FOLDER --controller x.toml --speed 0,0 --duration 6``: it hops
     in place for 6 s, 10+ hops, each apex from the 3rd within 3 cm of the tuned design, the CoM
     within 10 cm of its start, tilt < 10 degrees after 1 s, no QP fallback, torques within the
     URDF's limits."""
@@ -105,18 +114,7 @@ def test_tune_hops_a_robot_the_project_does_not_ship(tmp_path, monkeypatch):
     folder.mkdir()
     (folder / "robot.toml").write_text(TALOS)
     monkeypatch.chdir(tmp_path)
-    assert main(["tune", str(folder), "--gait", "two_feet", "--out", "talos.toml"]) == 0
-    design = load_controller(tmp_path / "talos.toml").template.apex_height
-    status = main(["run", "--robot", str(folder), "--controller", "talos.toml", "--speed", "0,0",
-                   "--duration", "6", "--quiet", "--out", "out"])
-    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
-    assert status == 0 and summary["status"] == "ok", summary["reason"]
-    log = dict(np.load(tmp_path / "out" / "log.npz"))
-    heights = apexes(log)
-    assert len(heights) >= 10
-    assert np.all(np.abs(heights[2:] - design) < 0.03), (design, heights)
-    assert np.abs(log["com_pos"][:, :2] - log["com_pos"][0, :2]).max() < 0.10
-    assert tilt_deg(log)[log["t"] > 1.0].max() < 10.0
+    log = _tune_and_hop(tmp_path, str(folder))
     assert np.all(log["qp_status"] != 2)
     limits = load_robot(folder).torque_limits
     assert np.all(np.abs(log["tau"]) <= limits * (1 + 1e-9))
