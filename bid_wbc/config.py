@@ -88,6 +88,12 @@ class TemplateParams:
                               src)
         if self.swing_height < 0:
             raise ConfigError("template.swing_height", self.swing_height, "must be >= 0", src)
+        if not 0 <= self.swing_landing_speed <= 10:
+            raise ConfigError("template.swing_landing_speed", self.swing_landing_speed,
+                              "must be >= 0 and <= 10 [m/s]", src)
+        if self.landing_leg_margin is not None and not 0 <= self.landing_leg_margin <= 10:
+            raise ConfigError("template.landing_leg_margin", self.landing_leg_margin,
+                              "must be >= 0 and <= 10 [m]", src)
         if not isinstance(self.cmp_nodes, int) or isinstance(self.cmp_nodes, bool) \
                 or not 6 <= self.cmp_nodes <= 200:
             raise ConfigError("template.cmp_nodes", self.cmp_nodes,

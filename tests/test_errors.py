@@ -45,6 +45,14 @@ def controller_with(tmp_path, old: str, new: str) -> Path:
      "template.stance_time_schedule"),
     ("stance_time = 0.15", "stance_time = 0.15\nstance_time_schedule = [[4.0, nan]]",
      "template.stance_time_schedule"),
+    ("stance_time = 0.15", "stance_time = 0.15\nswing_landing_speed = -0.25",
+     "template.swing_landing_speed"),
+    ("stance_time = 0.15", "stance_time = 0.15\nswing_landing_speed = nan",
+     "template.swing_landing_speed"),
+    ("stance_time = 0.15", 'stance_time = 0.15\nlanding_leg_margin = "short"',
+     "template.landing_leg_margin"),
+    ("stance_time = 0.15", "stance_time = 0.15\nlanding_leg_margin = -0.01",
+     "template.landing_leg_margin"),
 ])
 def test_bad_controller_values_name_the_field(tmp_path, old, new, field, capsys):
     path = controller_with(tmp_path, old, new)
