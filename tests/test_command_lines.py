@@ -186,12 +186,9 @@ ADJUST: dict[str, Adjust] = {
         "V: 1, 2 or 3 m/s (the README's row): run with the fastest, 3 m/s; the row's 20 s at "
         "each speed are tests/test_multibody_running.py's runs (the same command in the same "
         "loop): 3 s here", replace=(("V,0", "3,0"),), extra=("--duration", "3"), seconds=3),
-    "bid-wbc run --robot biped3d --speed -1,0":
-        run_elsewhere("12 s", "tests/test_multibody_running.py", seconds=2),
-    "bid-wbc run --robot biped3d --speed 0,0.8":
-        run_elsewhere("12 s", "tests/test_multibody_running.py", seconds=2),
-    "bid-wbc run --robot biped3d --speed 1.5,0 --yaw-rate 0.5":
-        run_elsewhere("12 s", "tests/test_multibody_running.py", seconds=2),
+    **{f"bid-wbc run --robot biped3d --speed {command}":
+       run_elsewhere("12 s", "tests/test_multibody_running.py", seconds=2)
+       for command in ("-1,0", "0,0.8", "1.5,0 --yaw-rate 0.5")},
     "bid-wbc run --robot biped3d --speed 1,0 --duration 10 --push 0,50,0@5:5.3": Adjust(
         "as typed", seconds=7),
     "bid-wbc run --robot biped3d --speed 2,0 --duration 12 --push 0,200,0@6:6.2":
@@ -202,10 +199,9 @@ ADJUST: dict[str, Adjust] = {
         "as typed (the default scenario's push comes at 9.5 s)", seconds=15),
     "bid-wbc run --robot biped3d --speed 2,0 --duration 12 --push 200,0,0@6:6.2":
         Adjust(PUSH_AS_TYPED, seconds=15),
-    "bid-wbc run --robot biped3d --scenario top_speed":
-        run_elsewhere("15 s", "tests/test_multibody_running.py", seconds=2),
-    "bid-wbc run --robot biped3d --scenario slalom":
-        run_elsewhere("12 s", "tests/test_multibody_running.py", seconds=2),
+    **{f"bid-wbc run --robot biped3d --scenario {name}":
+       run_elsewhere(length, "tests/test_multibody_running.py", seconds=2)
+       for name, length in (("top_speed", "15 s"), ("slalom", "12 s"))},
     "bid-wbc run --robot g1 --controller g1_run --speed 1,0 --duration 20":
         run_elsewhere("20 s", "tests/test_robots_external_hopping.py", seconds=4),
     **{f"bid-wbc run --robot biped3d --scenario {name}{out}":

@@ -30,7 +30,14 @@ _RING = 8
 """Points on the sole's rim at each sample (besides its centre)."""
 
 _S = (np.arange(SAMPLES) + 0.5) / SAMPLES
-_BLEND = _S ** 3 * (10.0 + _S * (-15.0 + 6.0 * _S))
+
+
+def _min_jerk(u: np.ndarray) -> np.ndarray:
+    """The blend b(u) = u^3 (10 - 15 u + 6 u^2) of the swing (module docstring)."""
+    return u ** 3 * (10.0 + u * (-15.0 + 6.0 * u))
+
+
+_BLEND = _min_jerk(_S)
 _LIFT = 16.0 * _S ** 2 * (1.0 - _S) ** 2
 _ANGLES = np.linspace(0.0, 2.0 * np.pi, _RING, endpoint=False)
 _DISC = np.vstack((np.zeros((1, 2)), np.column_stack((np.cos(_ANGLES), np.sin(_ANGLES)))))
@@ -41,8 +48,7 @@ def _horizontal_blend(window: tuple[float, float]) -> np.ndarray:
     start, end = window
     if not start and end == 1.0:
         return _BLEND
-    u = np.clip((_S - start) / (end - start), 0.0, 1.0)
-    return u ** 3 * (10.0 + u * (-15.0 + 6.0 * u))
+    return _min_jerk(np.clip((_S - start) / (end - start), 0.0, 1.0))
 
 
 def ground_under_path(terrain, lift_pos: np.ndarray, target: np.ndarray,

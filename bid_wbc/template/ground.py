@@ -48,6 +48,15 @@ def next_foot_estimate(plan: StancePlan) -> tuple[float, float]:
             float(plan.target_next[1] + plan.takeoff_vel[1] * half))
 
 
+def _on_foot(foot) -> FootholdFn:
+    """The foothold function that puts a stance's mean CMP on the measured ``foot`` (x, y)."""
+    fixed = (float(foot[0]), float(foot[1]))
+
+    def foothold(cmp):
+        return fixed
+    return foothold
+
+
 def plan_on_terrain(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, t_start: float,
                     pos_td: np.ndarray, vel_td: np.ndarray, target_fn: TargetFn,
                     z_stance: float, z_next: float | None = None,
@@ -75,13 +84,8 @@ def plan_on_terrain(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, 
         return plan_on_stones(params, nodes, terrain, leg, t_start, pos_td, vel_td, speed, foot)
     forward = (float(vel_td[0]), float(vel_td[1])) if ahead else None
     if foot is not None:
-        fixed = (float(foot[0]), float(foot[1]))
         z_stance = float(foot[2])
-
-        def foothold(cmp):
-            if near_foot is not None:
-                return near_foot(cmp)
-            return fixed
+        foothold = near_foot if near_foot is not None else _on_foot(foot)
     else:
         side = z_stance if prefer else None
 
