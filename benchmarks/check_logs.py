@@ -53,7 +53,7 @@ def runs() -> dict:
                          RunOptions(robot="biped3d")),
         "biped3d_run_2": ("biped3d", running.with_overrides(duration=4.0),
                           RunOptions(robot="biped3d")),
-        "g1_hop": ("g1", _hop(2.0), RunOptions(robot="g1")),
+        "g1_hop": ("g1_hop", _hop(2.0), RunOptions(robot="g1")),
         "bolt_hop": ("bolt", _hop(2.0), RunOptions(robot="bolt", gait="two_feet")),
         "biped3d_point_hop": ("biped3d_hop", _hop(2.0), RunOptions(robot="biped3d_point")),
         "paper": ("paper", default, RunOptions()),

@@ -1,7 +1,7 @@
 """A controller for a multibody robot from its model: ``bid-wbc tune ROBOT --out FILE.toml``.
 
 Every value follows from the :class:`~bid_wbc.robot.RobotModel` by the rules the hand-made
-controllers were written with (controllers/biped3d.toml, biped3d_hop.toml, g1.toml, bolt.toml),
+controllers were written with (controllers/biped3d.toml, biped3d_hop.toml, g1_hop.toml, bolt.toml),
 with biped3d as the reference: 50 kg, legs of :data:`REF_LEG` = 1.14 m from the first leg joint
 to the sole,
 stance 0.15 s.  Lengths scale with the leg, times with sqrt(leg / g), accelerations of the CoM

@@ -36,7 +36,7 @@ RUNS = {  # name: (robot, controller, speed, duration, push)
     "run_1": ("biped3d", "biped3d", 1.0, 20.0, None),
     "run_2": ("biped3d", "biped3d", 2.0, 20.0, None),
     "push_2": ("biped3d", "biped3d", 2.0, 12.0, ((0.0, 100.0, 0.0), 6.0, 6.2)),
-    "g1_hop": ("g1", "g1", 0.0, 6.0, None),
+    "g1_hop": ("g1", "g1_hop", 0.0, 6.0, None),
 }
 
 

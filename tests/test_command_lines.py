@@ -133,7 +133,7 @@ ADJUST: dict[str, Adjust] = {
         "as typed (26 s; --docs docs writes the folder's docs/)", seconds=27),
     "bid-wbc run --scenario stairs_up_down --no-qp --html stairs.html": Adjust(
         "as typed", seconds=17),
-    "bid-wbc run --robot g1 --speed 0,0": Adjust("as typed", seconds=24),
+    "bid-wbc run --robot g1 --controller g1_hop --speed 0,0": Adjust("as typed", seconds=24),
     "bid-wbc sweep examples/sweeps/push_map.toml --out sweeps/push_map": Adjust(
         SHORT_SPECS, files=("sweep specs",), seconds=12),
     "bid-wbc sweep-report sweeps/push_map --out docs": Adjust(
@@ -147,11 +147,11 @@ ADJUST: dict[str, Adjust] = {
     "bid-wbc reproduce --terrain --out /tmp/terrain --docs docs": Adjust(
         "the output folder moved into the test's folder; then the reference's terrain line",
         replace=(("/tmp/terrain", "DIR"),), seconds=27),
-    "bid-wbc run --robot g1 --speed 0,0 --html g1.html": Adjust(
+    "bid-wbc run --robot g1 --controller g1_hop --speed 0,0 --html g1.html": Adjust(
         "the same run as the reference's 'run --robot g1 --speed 0,0' (run as typed for its 12 s; "
         "--html does not change the log, tests/test_reproducible.py): 2 s here",
         extra=("--duration", "2"), seconds=10),
-    "bid-wbc run --robot g1 --speed 0,0 --yaw-rate 0 --duration 10": Adjust(
+    "bid-wbc run --robot g1 --controller g1_hop --speed 0,0 --yaw-rate 0 --duration 10": Adjust(
         "the same joystick as the reference's 'run --robot g1 --speed 0,0' (yaw rate 0 is its "
         "default), which runs as typed for 12 s: 2 s here", extra=("--duration", "2"),
         seconds=7),
@@ -202,7 +202,7 @@ ADJUST: dict[str, Adjust] = {
     **{f"bid-wbc run --robot biped3d --scenario {name}":
        run_elsewhere(length, "tests/test_multibody_running.py", seconds=2)
        for name, length in (("top_speed", "15 s"), ("slalom", "12 s"))},
-    "bid-wbc run --robot g1 --controller g1_run --speed 1,0 --duration 20":
+    "bid-wbc run --robot g1 --speed 1,0 --duration 20":
         run_elsewhere("20 s", "tests/test_robots_external_hopping.py", seconds=4),
     **{f"bid-wbc run --robot biped3d --scenario {name}{out}":
        run_elsewhere(length, "tests/test_multibody_terrain.py", seconds=2)

@@ -375,8 +375,8 @@ def runs(tmp_path_factory):
     jobs = {
         "run1": lambda: _bid_wbc(run_speed(1.0), root / "run1", 1),
         "run2": lambda: _bid_wbc(run_speed(2.0), root / "run2", 1),
-        "g1": lambda: _bid_wbc(["--robot", "g1", "--engine", "drake", "--speed", "0,0",
-                                "--duration", "6"], root / "g1", 1),
+        "g1": lambda: _bid_wbc(["--robot", "g1", "--controller", "g1_hop", "--engine", "drake",
+                                "--speed", "0,0", "--duration", "6"], root / "g1", 1),
         "hop_a": lambda: _bid_wbc(HOP, root / "hop_a", 1),
         "hop_b": lambda: _bid_wbc(HOP, root / "hop_b", 7),
         "example": lambda: subprocess.run(
@@ -448,7 +448,7 @@ def test_the_g1_hops_in_place_for_six_seconds(runs):
     limits = load_robot("g1").torque_limits  # the URDF's effort limits (example-robot-data)
     assert np.all(np.abs(log["tau"]) <= limits * (1 + 1e-9))
     heights = mb.apexes(log)
-    assert np.all(np.abs(heights[2:] - 0.70) < 0.02), heights  # controllers/g1.toml: 0.70 m
+    assert np.all(np.abs(heights[2:] - 0.70) < 0.02), heights  # controllers/g1_hop.toml: 0.70 m
 
 
 @needs_drake

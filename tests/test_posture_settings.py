@@ -106,19 +106,19 @@ def test_with_posture_sets_the_angles_and_the_posture_com():
 
 
 def test_the_run_starts_at_and_holds_the_controllers_posture():
-    """controllers/g1.toml bends the knees 0.3 rad (robots/g1: 0.6): the first logged pose."""
-    result = simulate("g1", Scenario(duration=0.01, joystick=JoystickSchedule.constant(0, 0, 0),
+    """controllers/g1_hop.toml bends the knees 0.3 rad (robots/g1: 0.6): the first logged pose."""
+    result = simulate("g1_hop", Scenario(duration=0.01, joystick=JoystickSchedule.constant(0, 0, 0),
                                      name="hop"), RunOptions(robot="g1"))
     robot = load_robot("g1")
     q0 = result.log["q"][0]
-    for name, angle in load_controller("g1").wbc["posture"].items():
+    for name, angle in load_controller("g1_hop").wbc["posture"].items():
         idx = robot.model.joints[robot.model.getJointId(name)].idx_q
         assert abs(q0[idx] - angle) < 1e-3, name
 
 
 def _controller_with(tmp_path, text: str) -> Path:
     path = tmp_path / "g1_bad.toml"
-    path.write_text((ROOT / "controllers" / "g1.toml").read_text() + text)
+    path.write_text((ROOT / "controllers" / "g1_hop.toml").read_text() + text)
     return path
 
 

@@ -19,7 +19,7 @@ from bid_wbc.wbc.proxsuite_build import PORTABLE
 from bid_wbc.wbc.solver import QpSolver, aligned_zeros
 
 HOP = ["--robot", "biped3d", "--controller", "biped3d_hop", "--speed", "0,0", "--duration", "3"]
-G1_HOP = ["--robot", "g1", "--speed", "0,0", "--duration", "3"]
+G1_HOP = ["--robot", "g1", "--controller", "g1_hop", "--speed", "0,0", "--duration", "3"]
 NOISY = ["--com-vel-noise", "0.02", "--seed", "3"]
 
 # Python's clocks advance 50 ms at every call: each tick then "takes" far longer than any

@@ -1,5 +1,5 @@
 """Two-foot hopping in place with robots nobody here built (example-robot-data's G1 and Bolt):
-controllers/g1.toml and controllers/bolt.toml on MuJoCo, measured from the log's raw fields
+controllers/g1_hop.toml and controllers/bolt.toml on MuJoCo, measured from the log's raw fields
 (tests/mb_measure.py)."""
 from __future__ import annotations
 
@@ -17,10 +17,11 @@ UPPER_BODY = ("waist", "shoulder", "elbow", "wrist")
 
 
 @functools.lru_cache(maxsize=None)
-def hop(robot: str, seconds: float, gait: str | None = None):
+def hop(robot: str, seconds: float, gait: str | None = None, controller: str | None = None):
+    """``bid-wbc run --robot ROBOT [--controller CONTROLLER] [--gait GAIT] --speed 0,0``."""
     scenario = Scenario(duration=seconds, joystick=JoystickSchedule.constant(0.0, 0.0, 0.0),
                         name="hop")
-    return simulate(robot, scenario, RunOptions(robot=robot, gait=gait))
+    return simulate(controller or robot, scenario, RunOptions(robot=robot, gait=gait))
 
 
 def check_torques(log, robot):
@@ -29,7 +30,9 @@ def check_torques(log, robot):
 
 
 def test_g1_hops_ten_times_within_its_limits():
-    result = hop("g1", 3.0)
+    """``bid-wbc run --robot g1 --controller g1_hop --speed 0,0``: the hopper tuned for two
+    feet (controllers/g1_hop.toml)."""
+    result = hop("g1", 3.0, controller="g1_hop")
     log = result.log
     assert result.summary["status"] == "ok"
     assert len(mm.apexes(log)) >= 10
@@ -38,7 +41,7 @@ def test_g1_hops_ten_times_within_its_limits():
     assert max(mm.slips(log)) < 5e-3
     assert mm.tilt_deg(log).max() < 5.0
     heights = mm.apexes(log)
-    design = 0.70  # controllers/g1.toml: z_floor + apex_height [m]
+    design = 0.70  # controllers/g1_hop.toml: z_floor + apex_height [m]
     assert np.all(np.abs(heights[2:] - design) < 0.01), heights  # from the 3rd hop
     robot = load_robot("g1")
     upper = [i for i, name in enumerate(robot.actuated_joints) if name.startswith(
@@ -80,7 +83,7 @@ def test_bolt_runs_on_alternating_legs():
     assert abs(mm.mean_speed_last(log, 10.0) - 0.5) < 0.15 * 0.5
 
 
-G1_RUN = "bid-wbc run --robot g1 --controller g1_run --speed 1,0"
+G1_RUN = "bid-wbc run --robot g1 --speed 1,0"
 
 
 def _g1_run(tmp_path, extra: str):
@@ -97,15 +100,13 @@ def _g1_run(tmp_path, extra: str):
 
 
 def test_g1_runs_on_alternating_legs(tmp_path):
-    """``bid-wbc run --robot g1 --controller g1_run --speed 1,0 --duration 20`` from standing
-    (controllers/g1_run.toml: tune's alternating controller with the overrides of
-    controllers/overrides/g1_run.toml): the G1's running row at 1 m/s for this controller: no
-    fall, one foot on the ground in each stance (after the first 0.1 s, standing on both), left
+    """``bid-wbc run --robot g1 --speed 1,0 --duration 20`` from standing (controllers/g1.toml:
+    tune's alternating controller with the overrides of controllers/overrides/g1.toml): the
+    G1's running row at 1 m/s: no fall, one foot on the ground in each stance (after the first 0.1 s, standing on both), left
     and right in turn, the last 10 s' mean
     speed within 10 % of 1 m/s; after the first 3 s the touch-down CoM within 5 cm of the
     template's target on average, slip < 1.5 cm, tilt < 10 degrees; no QP fallback, torques
-    within the URDF's limits.  (``--robot g1`` without ``--controller`` is g1.toml, the two-foot
-    hopper, docs/robots.md.)"""
+    within the URDF's limits."""
     log = _g1_run(tmp_path, " --duration 20")
     assert len(mm.stances(log)) >= 60
     mm.assert_one_foot_each_stance_alternating(log, after=0.1)  # it starts on both feet
@@ -119,7 +120,7 @@ def test_g1_runs_on_alternating_legs(tmp_path):
 
 
 def test_g1_running_turns(tmp_path):
-    """``bid-wbc run --robot g1 --controller g1_run --speed 1,0 --yaw-rate 0.5 --duration 12``:
+    """``bid-wbc run --robot g1 --speed 1,0 --yaw-rate 0.5 --duration 12``:
     no fall, no QP fallback, torques within the URDF's limits.  (The row's stride-averaged
     heading within 0.1 rad does not hold yet: 0.13 rad, docs/robots.md.)"""
     log = _g1_run(tmp_path, " --yaw-rate 0.5 --duration 12")
@@ -129,7 +130,7 @@ def test_g1_running_turns(tmp_path):
 
 
 def test_g1_running_takes_a_lateral_push(tmp_path):
-    """``bid-wbc run --robot g1 --controller g1_run --speed 1,0 --push 0,50,0@8:8.2`` (the
+    """``bid-wbc run --robot g1 --speed 1,0 --push 0,50,0@8:8.2`` (the
     default 12 s): no fall, no QP fallback, torques within the URDF's limits."""
     log = _g1_run(tmp_path, " --push 0,50,0@8:8.2")
     assert float(log["t"][-1]) > 11.99

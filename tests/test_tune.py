@@ -162,7 +162,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, field):
 
 # ----------------------------------------------------------------- shipped = tune + overrides
 @pytest.mark.parametrize("robot, gait, name", [
-    ("g1", "two_feet", "g1"), ("g1", "alternating", "g1_run"), ("bolt", "alternating", "bolt"),
+    ("g1", "two_feet", "g1_hop"), ("g1", "alternating", "g1"), ("bolt", "alternating", "bolt"),
     ("biped3d_point", "alternating", "biped3d_point")])
 def test_shipped_controller_is_tune_plus_its_overrides(tmp_path, monkeypatch, capsys, robot,
                                                        gait, name):
