@@ -17,8 +17,8 @@ A bare name (``--overrides g1``) is the shipped controllers/overrides/<name>.tom
 the shipped controllers/<name>.toml is written (tests/test_tune.py); a path is the user's file.
 
 Every mistake is one :class:`~bid_wbc.errors.ConfigError`, before anything is written: an
-unknown key, a value of another kind than the key's (a number, an integer, true/false or a
-string), a value the controller's own checks reject, a value equal to tune's (nothing to
+unknown key, a value of another kind than the key's (a number, an integer, true/false, a
+string, or for ``template.stance_time_schedule`` a list of [number, number] pairs), a value the controller's own checks reject, a value equal to tune's (nothing to
 override), ``unset`` of a key tune does not write, a key given twice.
 """
 from __future__ import annotations
@@ -39,7 +39,7 @@ COMMENT_COLUMN = 32   # a value's comment starts after this column
 WRAP = 65             # an override's comment lines are wrapped to this width
 _TABLES = ("template", "wbc", "wbc.stance", "wbc.flight", "wbc.posture")
 _KINDS = {"number": "a number", "integer": "an integer", "bool": "true or false",
-          "string": "a string"}
+          "string": "a string", "pairs": "a list of [number, number] pairs"}
 
 
 @dataclass(frozen=True)
@@ -63,7 +63,9 @@ class Overrides:
 
 
 def toml_value(value) -> str:
-    """``value`` (a bool, str, int or float) as TOML text."""
+    """``value`` (a bool, str, int, float, or a list or tuple of them) as TOML text."""
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):
@@ -149,8 +151,10 @@ def load_overrides(name_or_path: str | Path) -> Overrides:
             raise ConfigError(key, table.get("value"), "give value = ... or unset = true "
                               "(exactly one)", source)
         value = table.get("value")
-        if value is not None and not isinstance(value, (bool, int, float, str)):
-            raise ConfigError(key, value, "must be a number, true / false or a string", source)
+        if value is not None and not isinstance(value, (bool, int, float, str)) \
+                and not _fits(value, "pairs"):
+            raise ConfigError(key, value, "must be a number, true / false, a string or a list "
+                              "of [number, number] pairs", source)
         if any(o.key == key for o in items):
             raise ConfigError(f"{name}.key", key, "given twice", source)
         items.append(Override(key, value, " ".join(reason.split()), unset))
@@ -158,7 +162,9 @@ def load_overrides(name_or_path: str | Path) -> Overrides:
 
 
 # ----------------------------------------------------------------- applying it
-def _kind(default) -> str:
+def _kind(default, annotation="") -> str:
+    if "tuple[tuple[float, float]" in str(annotation):
+        return "pairs"
     if isinstance(default, bool):
         return "bool"
     if isinstance(default, str):
@@ -169,7 +175,8 @@ def _kind(default) -> str:
 def _known(table: str, robot) -> dict[str, str]:
     """The keys of ``table`` a controller file may hold, each with its kind."""
     if table == "template":
-        return {f.name: _kind(f.default) for f in fields(TemplateParams) if f.name != "source"}
+        return {f.name: _kind(f.default, f.type) for f in fields(TemplateParams)
+                if f.name != "source"}
     if table == "wbc":
         return {f.name: _kind(f.default) for f in fields(WbcSettings)
                 if f.name not in ("stance", "flight", "posture")}
@@ -194,7 +201,15 @@ def _default_note(table: str, key: str, tables: list[Table], robot) -> str:
     return f"[wbc]'s, the default {toml_value(getattr(WbcSettings(), key))}"
 
 
+def _number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
 def _fits(value, kind: str) -> bool:
+    if kind == "pairs":
+        return isinstance(value, list) and len(value) > 0 and all(
+            isinstance(pair, list) and len(pair) == 2 and all(map(_number, pair))
+            for pair in value)
     if kind == "bool":
         return isinstance(value, bool)
     if kind == "string":

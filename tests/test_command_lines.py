@@ -202,8 +202,9 @@ ADJUST: dict[str, Adjust] = {
     **{f"bid-wbc run --robot biped3d --scenario {name}":
        run_elsewhere(length, "tests/test_multibody_running.py", seconds=2)
        for name, length in (("top_speed", "15 s"), ("slalom", "12 s"))},
-    "bid-wbc run --robot g1 --speed 1,0 --duration 20":
-        run_elsewhere("20 s", "tests/test_robots_external_hopping.py", seconds=4),
+    **{f"bid-wbc run --robot g1 --speed {speed},0 --duration 20":
+       run_elsewhere("20 s", "tests/test_robots_external_hopping.py", seconds=4)
+       for speed in (1, 2)},
     **{f"bid-wbc run --robot biped3d --scenario {name}{out}":
        run_elsewhere(length, "tests/test_multibody_terrain.py", seconds=2)
        for name, length, folder in (("box_jump", "9 s", "box"), ("stairs_up_down", "14 s", "stairs"))

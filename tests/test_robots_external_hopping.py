@@ -83,7 +83,7 @@ def test_bolt_runs_on_alternating_legs():
     assert abs(mm.mean_speed_last(log, 10.0) - 0.5) < 0.15 * 0.5
 
 
-G1_RUN = "bid-wbc run --robot g1 --speed 1,0"
+G1_RUN = "bid-wbc run --robot g1"
 
 
 def _g1_run(tmp_path, extra: str):
@@ -107,7 +107,7 @@ def test_g1_runs_on_alternating_legs(tmp_path):
     speed within 10 % of 1 m/s; after the first 3 s the touch-down CoM within 5 cm of the
     template's target on average, slip < 1.5 cm, tilt < 10 degrees; no QP fallback, torques
     within the URDF's limits."""
-    log = _g1_run(tmp_path, " --duration 20")
+    log = _g1_run(tmp_path, " --speed 1,0 --duration 20")
     assert len(mm.stances(log)) >= 60
     mm.assert_one_foot_each_stance_alternating(log, after=0.1)  # it starts on both feet
     assert abs(mm.mean_speed_last(log, 10.0) - 1.0) < 0.1
@@ -119,12 +119,29 @@ def test_g1_runs_on_alternating_legs(tmp_path):
     check_torques(log, "g1")
 
 
+def test_g1_runs_at_2_m_s(tmp_path):
+    """``bid-wbc run --robot g1 --speed 2,0 --duration 20`` from standing: no fall, one foot on
+    the ground in each stance, left and right in turn, the last 10 s' mean speed within 10 % of
+    2 m/s; after the first 3 s slip < 1.5 cm, tilt < 10 degrees; no QP fallback, torques within
+    the URDF's limits.  (The row's touch-down CoM within 5 cm of its target on average does not
+    hold yet: 6.6 cm, docs/robots.md.)"""
+    log = _g1_run(tmp_path, " --speed 2,0 --duration 20")
+    assert float(log["t"][-1]) > 19.99
+    mm.assert_one_foot_each_stance_alternating(log, after=0.1)
+    assert abs(mm.mean_speed_last(log, 10.0) - 2.0) < 0.2
+    assert max(mm.slips(log, skip=2)) < 0.015
+    assert mm.tilt_deg(log)[log["t"] >= 3.0].max() < 10.0
+    assert np.all(log["qp_status"] != 2)
+    check_torques(log, "g1")
+
+
 def test_g1_running_turns(tmp_path):
-    """``bid-wbc run --robot g1 --speed 1,0 --yaw-rate 0.5 --duration 12``:
-    no fall, no QP fallback, torques within the URDF's limits.  (The row's stride-averaged
-    heading within 0.1 rad does not hold yet: 0.13 rad, docs/robots.md.)"""
-    log = _g1_run(tmp_path, " --yaw-rate 0.5 --duration 12")
+    """``bid-wbc run --robot g1 --speed 1,0 --yaw-rate 0.5 --duration 12``: no fall, the
+    torso's heading within 0.1 rad of the joystick's averaged over each stride (after the first
+    2 s), no QP fallback, torques within the URDF's limits."""
+    log = _g1_run(tmp_path, " --speed 1,0 --yaw-rate 0.5 --duration 12")
     assert float(log["t"][-1]) > 11.99
+    assert mm.stride_heading_errors(log).max() < 0.1
     assert np.all(log["qp_status"] != 2)
     check_torques(log, "g1")
 
@@ -132,7 +149,7 @@ def test_g1_running_turns(tmp_path):
 def test_g1_running_takes_a_lateral_push(tmp_path):
     """``bid-wbc run --robot g1 --speed 1,0 --push 0,50,0@8:8.2`` (the
     default 12 s): no fall, no QP fallback, torques within the URDF's limits."""
-    log = _g1_run(tmp_path, " --push 0,50,0@8:8.2")
+    log = _g1_run(tmp_path, " --speed 1,0 --push 0,50,0@8:8.2")
     assert float(log["t"][-1]) > 11.99
     assert float(np.abs(log["f_ext"][:, 1]).max()) == pytest.approx(50.0)  # the push is applied
     assert np.all(log["qp_status"] != 2)

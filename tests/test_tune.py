@@ -184,7 +184,10 @@ def test_shipped_controller_is_tune_plus_its_overrides(tmp_path, monkeypatch, ca
         assert any(line.startswith(head) and "# override: " in line
                    for line in out.read_text().splitlines()), item["key"]
         if table == "template":
-            assert getattr(controller.template, key) == item.get("value"), item["key"]
+            value = getattr(controller.template, key)
+            if isinstance(value, tuple):  # stance_time_schedule: (speed, T_s) pairs
+                value = [list(pair) for pair in value]
+            assert value == item.get("value"), item["key"]
     # the hoppers unset the command shaping; the runner keeps tune's
     assert (controller.template.command_accel is None) == (gait == "two_feet")
 
@@ -208,7 +211,15 @@ GOOD = '[[override]]\nkey = "template.stance_time"\nvalue = 0.16\nreason = "long
     ('[[override]]\nkey = "template.gait"\nvalue = 2\nreason = "x"\n',
      ("template.gait", "must be a string")),
     ('[[override]]\nkey = "wbc.w_posture"\nvalue = [1, 2]\nreason = "x"\n',
-     ("wbc.w_posture", "a number, true / false or a string")),
+     ("wbc.w_posture", "a number, true / false, a string or a list of [number, number] pairs")),
+    ('[[override]]\nkey = "wbc.w_posture"\nvalue = [[1, 2]]\nreason = "x"\n',
+     ("wbc.w_posture", "must be a number")),
+    ('[[override]]\nkey = "template.stance_time"\nvalue = [[1, 0.1]]\nreason = "x"\n',
+     ("template.stance_time", "must be a number")),
+    ('[[override]]\nkey = "template.stance_time_schedule"\nvalue = 0.15\nreason = "x"\n',
+     ("template.stance_time_schedule", "must be a list of [number, number] pairs")),
+    ('[[override]]\nkey = "template.stance_time_schedule"\nvalue = [[2.0, 0.15], [1.0, 0.12]]\n'
+     'reason = "x"\n', ("template.stance_time_schedule", "speeds >= 0 and increasing")),
     ('[[override]]\nkey = "template.stance_time"\nvalue = -0.1\nreason = "x"\n',
      ("template.stance_time", "must be > 0")),
     ('[[override]]\nkey = "template.gravity"\nvalue = 9.81\nreason = "x"\n',
