@@ -108,9 +108,9 @@ class PinocchioEstimator:
         state = self.state
         state.update(measurement.q, measurement.v)
         com_pos, com_vel = state.com, state.com_velocity
-        feet = np.array([state.frame_position(frame) for frame in self.foot_frames])
-        return RobotState(com_pos, com_vel, feet, measurement.foot_contact, measurement,
-                          com_pos, com_vel, feet)
+        feet = state.frame_positions(self.foot_frames)
+        return _new(RobotState, (com_pos, com_vel, feet, measurement.foot_contact, measurement,
+                                 com_pos, com_vel, feet))
 
     def shifted(self, measurement: Measurement, pos_offset: np.ndarray,
                 vel_offset: np.ndarray) -> Measurement:

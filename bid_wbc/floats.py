@@ -26,3 +26,11 @@ def floats(vector) -> list[float]:
     if type(vector) is np.ndarray and vector.dtype is _FLOAT64:
         return vector.tolist()
     return [float(c) for c in vector]
+
+
+try:
+    from numpy._core.umath import clip
+except ImportError:  # another numpy layout: its public function (the same ufunc, slower)
+    clip = np.clip
+"""``clip(a, low, high, out=None)``: numpy's clip ufunc, what ``np.clip`` of a float array with
+both bounds given calls, without its Python-level wrappers (the same numbers)."""

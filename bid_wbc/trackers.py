@@ -15,7 +15,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from .estimation import RobotState
-from .floats import new_named_tuple as _new
+from .floats import clip as _clip, new_named_tuple as _new
 from .sim.point_mass import PointMassCommand
 from .templates import TemplateCommand
 from .tracking import active_bits
@@ -86,28 +86,34 @@ class MultibodyTracker:
         self.controller = controller
         self._high = np.asarray(torque_limits, dtype=float)
         self._low = -self._high
-        self._touched = np.zeros(2, dtype=bool)
-        self._touch_time = np.zeros(2)
+        self._touched = [False, False]  # per leg: a contact of the QP in this stance
+        self._touch_time = [0.0, 0.0]  # per leg: t_s of its touch-down [s]
+        self._bits: dict[frozenset, int] = {}  # active_bits of the groups' sets seen
 
     def command(self, t: float, state: RobotState, command: TemplateCommand) -> TrackerOutput:
         # a stance foot is a contact of the QP from its own touch-down on (with two feet, the
         # second may land a few ticks after the first); until then it keeps approaching its
         # target on the floor
-        if command.t_stance == 0.0:
-            self._touched[:] = False
-        for leg in command.stance_legs:
-            if not self._touched[leg] and (state.foot_contact[leg]
-                                           or len(command.stance_legs) == 1):
-                self._touched[leg] = True
-                self._touch_time[leg] = command.t_stance
-        contacts = tuple(leg for leg in command.stance_legs if self._touched[leg])
-        swing = {leg: SwingReference(command.foot_refs[leg], command.foot_vel[leg],
-                                     command.foot_acc[leg])
+        touched, touch_time = self._touched, self._touch_time
+        t_stance, stance_legs = command.t_stance, command.stance_legs
+        if t_stance == 0.0:
+            touched[0] = touched[1] = False
+        for leg in stance_legs:
+            if not touched[leg] and (state.foot_contact[leg] or len(stance_legs) == 1):
+                touched[leg] = True
+                touch_time[leg] = t_stance
+        contacts = tuple(leg for leg in stance_legs if touched[leg])
+        refs, vels, accs = command.foot_refs, command.foot_vel, command.foot_acc
+        swing = {leg: _new(SwingReference, (refs[leg], vels[leg], accs[leg]))
                  for leg in (0, 1) if leg not in contacts}
-        age = command.t_stance - self._touch_time
+        age = np.array((t_stance - touch_time[0], t_stance - touch_time[1]))  # (2,) [s]
         result = self.controller.solve(FootCommand(
             contacts, command.f_com_des, age, swing, command.heading, command.yaw_rate,
             swing_heading=command.swing_heading))
-        tau = np.clip(result.tau, self._low, self._high)
-        return TrackerOutput(tau, result.f_contact, int(result.status), result.iterations,
-                             active_bits(result.active), result.foot_force, None, tau)
+        tau = _clip(result.tau, self._low, self._high)
+        active = result.active
+        bits = self._bits.get(active)
+        if bits is None:
+            bits = self._bits[active] = active_bits(active)
+        return _new(TrackerOutput, (tau, result.f_contact, int(result.status), result.iterations,
+                                    bits, result.foot_force, None, tau))

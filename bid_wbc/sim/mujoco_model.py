@@ -209,6 +209,16 @@ class StateMap:
         self.mj_q = np.array(mj_q, dtype=np.intp)
         self.mj_v = np.array(mj_v, dtype=np.intp)
         self._rot = np.zeros(9)
+        # to_pinocchio as one gather each: q[i] = qpos[q_from[i]], v[i] = qvel[v_from[i]] (the
+        # free flyer's linear velocity, rotated into the base frame, then overwrites v[0:3])
+        q_from, v_from = np.zeros(self.nq, dtype=np.intp), np.zeros(self.nv, dtype=np.intp)
+        if self.free:
+            a, b = self.free_qadr, self.free_vadr
+            q_from[0:7] = (a, a + 1, a + 2, a + 4, a + 5, a + 6, a + 3)
+            v_from[0:6] = range(b, b + 6)
+        q_from[self.pin_q] = self.mj_q
+        v_from[self.pin_v] = self.mj_v
+        self._q_from, self._v_from = q_from, v_from
 
     def _rotation(self, quat_wxyz: np.ndarray) -> np.ndarray:
         mujoco.mju_quat2Mat(self._rot, quat_wxyz)
@@ -217,17 +227,11 @@ class StateMap:
     def to_pinocchio(self, qpos: np.ndarray, qvel: np.ndarray, q: np.ndarray | None = None,
                      v: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Pinocchio ``(q, v)`` of a MuJoCo state (written into ``q``, ``v`` when given)."""
-        q = np.empty(self.nq) if q is None else q
-        v = np.empty(self.nv) if v is None else v
+        q = qpos.take(self._q_from) if q is None else qpos.take(self._q_from, out=q)
+        v = qvel.take(self._v_from) if v is None else qvel.take(self._v_from, out=v)
         if self.free:
             a, b = self.free_qadr, self.free_vadr
-            q[0:3] = qpos[a:a + 3]
-            q[3:6] = qpos[a + 4:a + 7]
-            q[6] = qpos[a + 3]
             np.dot(self._rotation(qpos[a + 3:a + 7]).T, qvel[b:b + 3], out=v[0:3])
-            v[3:6] = qvel[b + 3:b + 6]
-        q[self.pin_q] = qpos[self.mj_q]
-        v[self.pin_v] = qvel[self.mj_v]
         return q, v
 
     def to_mujoco(self, q: np.ndarray, v: np.ndarray, qpos: np.ndarray | None = None,

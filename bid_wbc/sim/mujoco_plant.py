@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from ..errors import ConfigError
+from ..floats import clip as _clip, new_named_tuple as _new
 from ..robot import RobotModel
 from .mujoco_model import StateMap, build_mujoco_model
 from .plant import Measurement, tilt_fall
@@ -99,6 +100,8 @@ class MujocoPlant:
         # cached views into MjData (valid for the lifetime of self.data)
         self._qpos, self._qvel, self._ctrl = self.data.qpos, self.data.qvel, self.data.ctrl
         self._xfrc = self.data.xfrc_applied[self._root_body]
+        self._cfrc_ext = self.data.cfrc_ext
+        self._warning = self.data.warning[_BAD_QACC]  # a live view of MjData's counter
         self._contact = np.zeros(2, dtype=bool)
         self._force = np.zeros((2, 3))
         self._force_sum = np.zeros((2, 3))
@@ -142,24 +145,28 @@ class MujocoPlant:
     def measure(self) -> Measurement:
         """q, v (Pinocchio), foot contact flags and ground forces on the feet (world, [N])."""
         q, v = self.state_map.to_pinocchio(self._qpos, self._qvel)
-        return Measurement(q, v, self._contact.copy(), self._force.copy())
+        # Measurement(q, v, ...) without the NamedTuple's Python-level __new__ (once a tick)
+        return _new(Measurement, (q, v, self._contact.copy(), self._force.copy(), None))
 
     def step(self, command: np.ndarray, f_ext: np.ndarray) -> None:
         """Hold joint torques ``command`` [N m] (Pinocchio's actuated-joint order, clipped to the
         limits) and the world force ``f_ext`` (3,) [N] on the base for one control period."""
         self.applied_command = command
-        np.clip(command, self._ctrl_low, self._ctrl_high, out=self._ctrl)
+        _clip(command, self._ctrl_low, self._ctrl_high, out=self._ctrl)
         self._xfrc[0:3] = f_ext
         self._force_sum[:] = 0.0
-        bad = self.data.warning[_BAD_QACC].number
+        warning = self._warning
+        bad = warning.number
+        model, data, accumulate, contact = self.model, self.data, self._accumulate_contacts, \
+            self._contact
         for _ in range(self.substeps):
-            mujoco.mj_step(self.model, self.data)
-            self._contact[:] = False
-            self._accumulate_contacts()
+            mujoco.mj_step(model, data)
+            contact[:] = False
+            accumulate()
         np.multiply(self._force_sum, 1.0 / self.substeps, out=self._force)
         if self.floor is not None:
             self.floor.update(self.data, self._contact)
-        if self.data.warning[_BAD_QACC].number != bad and self.diverged is None:
+        if warning.number != bad and self.diverged is None:
             # MuJoCo resets the state after a non-finite acceleration: that is no motion
             self.diverged = (f"MuJoCo's integration diverged at t = {self.data.time:.3f} s "
                              f"({_last_warning[0] if _last_warning else 'bad acceleration'})")
@@ -189,7 +196,17 @@ class MujocoPlant:
         data = self.data
         if data.ncon == 0:
             return
-        legs = self._geom_foot[data.contact.geom].max(axis=1)  # one geom is the floor (-1)
-        self._contact[legs[legs >= 0]] = True
+        left = right = False
+        for a, b in self._geom_foot[data.contact.geom].tolist():  # one geom is the floor (-1)
+            leg = a if a > b else b  # max(a, b)
+            if leg == 0:
+                left = True
+            elif leg == 1:
+                right = True
+        contact = self._contact
+        if left:
+            contact[0] = True
+        if right:
+            contact[1] = True
         mujoco.mj_rnePostConstraint(self.model, data)
-        self._force_sum += data.cfrc_ext[self._foot_bodies, 3:6]
+        self._force_sum += self._cfrc_ext[self._foot_bodies, 3:6]

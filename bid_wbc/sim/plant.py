@@ -23,6 +23,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from ..errors import ConfigError
+from ..floats import floats
 
 MAX_TILT = math.radians(60.0)
 """A floating base (the torso) tilted further than this from upright has fallen [rad]."""
@@ -84,7 +85,7 @@ def substeps_per_period(timestep: float, dt: float, engine: str, source: str | N
 def tilt_fall(q: np.ndarray) -> str | None:
     """Why a floating base whose Pinocchio configuration is ``q`` (quaternion x y z w at
     ``q[3:7]``) has fallen: tilted more than :data:`MAX_TILT` from upright; else None."""
-    qx, qy, qz, qw = q[3:7]
+    qx, qy, qz, qw = floats(q[3:7])  # Python floats: numpy's scalars' numbers, faster
     cos_tilt = 1.0 - 2.0 * (qx * qx + qy * qy) / (qx * qx + qy * qy + qz * qz + qw * qw)
     tilt = math.acos(min(1.0, max(-1.0, cos_tilt)))
     if tilt > MAX_TILT:

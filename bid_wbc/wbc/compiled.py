@@ -117,6 +117,7 @@ class CompiledState:
                            for name, (i, spatial) in frames.items() if spatial}
         self.robot = reference.robot
         self.model = reference.model
+        self._gathers: dict[tuple[str, ...], np.ndarray] = {}  # see frame_positions
         self._fresh = True
         self.updated = False
 
@@ -167,6 +168,16 @@ class CompiledState:
             return self.reference().frame_position(name)
         return self._buffer[rows].copy()
 
+    def frame_positions(self, names: tuple[str, ...]) -> np.ndarray:
+        """(len(names), 3) world positions of registered frames [m] (a copy, one gather)."""
+        index = self._gathers.get(names)
+        if index is None:
+            rows = [self._positions.get(name) for name in names]
+            if None in rows:
+                return np.array([self.frame_position(name) for name in names])
+            index = self._gathers[names] = np.array([range(r.start, r.stop) for r in rows])
+        return self._buffer.take(index)
+
     def frame_rotation(self, name: str) -> np.ndarray:
         """(3, 3) world rotation of a spatial frame (a copy)."""
         rows = self._rotations.get(name)
@@ -180,7 +191,7 @@ class CompiledState:
 
     def __getattr__(self, name: str):
         if name.startswith("__") or name in ("_reference", "_fresh", "_tick", "_frames",
-                                             "_buffer", "_positions", "_rotations"):
+                                             "_buffer", "_positions", "_rotations", "_gathers"):
             raise AttributeError(name)
         return getattr(self.reference(), name)
 

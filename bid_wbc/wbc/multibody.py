@@ -37,6 +37,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import BidError
+from ..floats import floats
 from ..robot import LEGS, RobotModel
 from . import compiled as _compiled
 from . import solver as _solver
@@ -99,7 +100,9 @@ class MultibodyResult:
     @property
     def f_contact(self) -> np.ndarray:
         """Total ground force on the robot (3,) [N]."""
-        return self.foot_force.sum(axis=0)
+        # foot_force.sum(axis=0): of two rows, one addition per entry (the same numbers)
+        (ax, ay, az), (bx, by, bz) = self.foot_force.tolist()
+        return np.array((ax + bx, ay + by, az + bz))
 
 
 def _root_body_frame(robot: RobotModel) -> str:
@@ -254,17 +257,16 @@ class MultibodyController:
     def _solve_compiled(self, command: FootCommand) -> MultibodyResult:
         """:meth:`solve` in the extension (:mod:`bid_wbc.wbc.compiled`)."""
         f_com_des = np.asarray(command.f_com_des, dtype=float)
-        if f_com_des.shape != (3,) or not math.isfinite(f_com_des @ f_com_des):
+        if f_com_des.shape != (3,) or not math.isfinite(f_com_des.dot(f_com_des)):
             raise BidError(f"f_com_des = {command.f_com_des!r}: must be 3 finite numbers")
         stance = 0
         for leg in command.stance_legs:
             stance |= 1 << leg
         inputs = self._buffers.input  # compiled.INPUTS: the layout Tick.solve reads
-        inputs[0:3] = f_com_des
-        inputs[3:5] = command.contact_age
-        inputs[5] = command.heading
-        inputs[6] = command.yaw_rate
-        inputs[7] = math.nan if command.swing_heading is None else command.swing_heading
+        swing_heading = command.swing_heading
+        # f_com_des, contact_age, heading, yaw_rate, swing_heading in one conversion
+        inputs[0:8] = (*f_com_des.tolist(), *floats(command.contact_age), command.heading,
+                       command.yaw_rate, math.nan if swing_heading is None else swing_heading)
         swing = 0
         for leg, reference in command.swing.items():
             if not stance & (1 << leg):

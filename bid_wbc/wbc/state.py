@@ -149,6 +149,10 @@ class WbcState:
         """World position of a registered frame [m]."""
         return self._position[name]
 
+    def frame_positions(self, names: tuple[str, ...]) -> np.ndarray:
+        """(len(names), 3) world positions of registered frames [m] (a new array)."""
+        return np.array([self._position[name] for name in names])
+
     def frame_jacobian(self, name: str) -> np.ndarray:
         """(3, nv) translational Jacobian of a registered frame, LOCAL_WORLD_ALIGNED."""
         return self._jacobian[name]
