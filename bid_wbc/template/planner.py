@@ -18,6 +18,8 @@ footholds and the touch-down must be sensed (``foot_contact`` and ``feet`` given
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..config import TemplateParams
@@ -35,13 +37,11 @@ from .replan import expected_state, push_only, replan_stance, replanning
 from .stance import StancePlan, VerticalMemo, plan_stance_floats
 from .sole import Sole
 from .steering import LEFT, RIGHT, Joystick
-from .swing import swing_state, swing_values
+from .foot_refs import alternating_refs, two_feet_refs
 from .timing import StanceTiming
 
 
 _FLIGHT, _STANCE = Phase.FLIGHT, Phase.STANCE
-_REST = (0.0, 0.0, 0.0)
-"""Velocity and acceleration of a foot at rest (x, y, z)."""
 _KEPT_PLANS = 8
 """Most next touch-down states :meth:`BidPlanner._touchdown_after` keeps (the previews of one
 stance tick use two)."""
@@ -104,6 +104,7 @@ class BidPlanner:
         self._after: dict[int, tuple] = {}  # kept next touch-down states, see _touchdown_after
         self._target_at: tuple | None = None  # (t_now, the target function), see _target_xy
         self.reach = FootReach.of(params)  # None: the paper's template (no leg to reach with)
+        self._offsets: tuple | None = None  # (yaw, its sign, the two feet's offsets)
 
     def _foot_offset(self, leg: int) -> np.ndarray:
         """Two-foot gait: offset of the foot of ``leg`` from the stance point, along the
@@ -111,6 +112,17 @@ class BidPlanner:
         half = 0.5 * self.params.foot_spacing * (1.0 if leg == LEFT else -1.0)
         yaw = self.joystick.yaw
         return np.array((-half * np.sin(yaw), half * np.cos(yaw), 0.0))
+
+    def _foot_offsets(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """:meth:`_foot_offset` of the left and the right leg as floats [m], kept while the
+        joystick's yaw stays the same to the bit."""
+        yaw = self.joystick.yaw
+        sign = math.copysign(1.0, yaw)  # 0.0 and -0.0: equal yaws, offsets of other zeros
+        kept = self._offsets
+        if kept is None or kept[0] != yaw or kept[1] != sign:
+            kept = self._offsets = (yaw, sign, tuple(tuple(self._foot_offset(leg).tolist())
+                                                     for leg in (LEFT, RIGHT)))
+        return kept[2]
 
     def _swing_shape(self, leg: int, target: np.ndarray, z_lift: float | None = None
                      ) -> tuple[float, tuple[float, float]]:
@@ -422,55 +434,22 @@ class BidPlanner:
             # no leg force in flight: F_CoM = m g, F_leg = F_CoM - m g = 0 (1)
             f_com, f_leg = self.gravity_force.copy(), np.zeros(3)
 
+        lifts, lift_time = self.lift_pos.tolist(), self.lift_time.tolist()
         if two_feet:
-            foot_refs, foot_vel, foot_acc = np.empty((2, 3)), np.zeros((2, 3)), np.zeros((2, 3))
-            for leg in (LEFT, RIGHT):
-                if stance is not None:
-                    foot_refs[leg] = stance.foot + self._foot_offset(leg)
-                else:
-                    foot_refs[leg], foot_vel[leg], foot_acc[leg] = swing_state(
-                        self.lift_pos[leg], first.foot + self._foot_offset(leg),
-                        self.lift_time[leg], first.t_start, t,
-                        self._swing_shape(leg, first.foot)[0])
+            foot_refs, foot_vel, foot_acc = two_feet_refs(
+                stance, first, self._foot_offsets(), lifts, lift_time, t, self._swing_shape)
             stance_legs = (LEFT, RIGHT) if stance is not None else ()
         else:
-            # (x, y, z) of each foot as floats, each (2, 3) array made at once below; the first
-            # and the second plan are of the two legs, a stance's second is the stance leg
-            refs, vels, accs = [None, None], [_REST, _REST], [_REST, _REST]
-            lifts, lift_time = self.lift_pos.tolist(), self.lift_time.tolist()
-            # on terrain the swing meets its ground with a downward speed (swing.py)
-            landing_speed = 0.0 if terrain is None else p.swing_landing_speed
-            margin = None if terrain is None else p.landing_leg_margin
-            for plan in (first, second):
-                leg = plan.leg
-                if stance is not None and leg == stance.leg:
-                    continue
-                lift = lifts[leg]
-                height, window = self._swing_shape(leg, plan.foot, lift[2])
-                refs[leg], vel, acc = swing_values(  # a plan's foot: a float64 array
-                    lift, plan.foot.tolist(), lift_time[leg], plan.t_start, t, height,
-                    landing_speed, window)
-                if vel is not None:  # else the foot rests: zero velocity and acceleration
-                    vels[leg], accs[leg] = vel, acc
-                if feet is not None and stance is None and plan is first \
-                        and z < self._td_height:
-                    # late: no contact where the touch-down was planned (lower ground, a swing
-                    # foot that lags); the leg keeps its touch-down length and the foot reaches
-                    # down with the falling CoM until it touches
-                    x, y, z_foot = refs[leg]
-                    refs[leg] = (x, y, z_foot - (self._td_height - z))
-                if margin is not None and stance is None and plan is first:
-                    # early: the landing foot no further below the CoM than its touch-down
-                    # length and the margin, falling with the CoM
-                    low = z - p.touchdown_height - margin
-                    x, y, z_foot = refs[leg]
-                    if z_foot < low:
-                        refs[leg] = (x, y, low)
-                        vels[leg] = (vels[leg][0], vels[leg][1], zdot)
-                        accs[leg] = (accs[leg][0], accs[leg][1], -p.gravity)
-            if stance is not None:
-                refs[stance.leg] = stance.foot.tolist()
-            foot_refs, foot_vel, foot_acc = np.array(refs), np.array(vels), np.array(accs)
+            # late: no contact where the touch-down was planned (lower ground, a swing foot
+            # that lags); early (terrain): the landing foot no further below the CoM than its
+            # touch-down length and the margin
+            late = self._td_height - z if feet is not None and stance is None \
+                and z < self._td_height else None
+            margin = None if terrain is None or stance is not None else p.landing_leg_margin
+            low = None if margin is None else z - p.touchdown_height - margin
+            foot_refs, foot_vel, foot_acc = alternating_refs(
+                stance, (first, second), lifts, lift_time, t, self._swing_shape,
+                0.0 if terrain is None else p.swing_landing_speed, late, low, zdot, p.gravity)
             stance_legs = (stance.leg,) if stance is not None else ()
         if stance is not None:
             if self._td_of is not stance:  # its next touch-down state, kept by _next_after

@@ -26,7 +26,8 @@ import numpy as np
 from .steering import LEFT
 
 FootholdFn = Callable[[np.ndarray], tuple[float, float]]
-"""mean CMP (2,) [m] of a planned stance -> the foothold (x, y) [m] it must move to."""
+"""mean CMP (2,) [m] of a planned stance (an array or a tuple of two floats) -> the foothold
+(x, y) [m] it must move to."""
 
 
 class FootReach(NamedTuple):
@@ -50,26 +51,27 @@ class FootReach(NamedTuple):
         """The foothold function of a stance of ``leg`` from the touch-down CoM state
         ``pos_td``, ``vel_td`` (3,) [m, m/s], heading ``yaw`` [rad]: the mean CMP (2,) [m]
         itself when it is reachable, else the region's nearest point."""
-        c, s = np.cos(yaw), np.sin(yaw)
-        origin = np.asarray(pos_td[:2], dtype=float)
-        step_world = np.asarray(vel_td[:2], dtype=float) * stance_time
-        step = np.array((c * step_world[0] + s * step_world[1],
-                         -s * step_world[0] + c * step_world[1]))  # heading frame
-        x_low, x_high = min(step[0] - self.forward, self.forward), self.forward
+        # on Python floats: the numbers of the same expressions on numpy's arrays and scalars
+        # (numpy's cos and sin, as they were)
+        c, s = float(np.cos(yaw)), float(np.sin(yaw))
+        x_td, y_td = float(pos_td[0]), float(pos_td[1])
+        step_x, step_y = float(vel_td[0]) * stance_time, float(vel_td[1]) * stance_time
+        step_x, step_y = c * step_x + s * step_y, -s * step_x + c * step_y  # heading frame
+        x_low, x_high = min(step_x - self.forward, self.forward), self.forward
         side = 1.0 if leg == LEFT else -1.0
-        y_mid = 0.5 * step[1]
-        y_bounds = sorted((y_mid - side * self.inward, y_mid + side * self.outward))
+        y_mid = 0.5 * step_y
+        y_low, y_high = sorted((y_mid - side * self.inward, y_mid + side * self.outward))
 
-        def foothold(cmp_mean: np.ndarray) -> tuple[float, float]:
-            rel = np.asarray(cmp_mean, dtype=float) - origin
-            x = c * rel[0] + s * rel[1]
-            y = -s * rel[0] + c * rel[1]
+        def foothold(cmp_mean) -> tuple[float, float]:
+            cmp_x, cmp_y = float(cmp_mean[0]), float(cmp_mean[1])
+            rel_x, rel_y = cmp_x - x_td, cmp_y - y_td
+            x = c * rel_x + s * rel_y
+            y = -s * rel_x + c * rel_y
             x_in = min(max(x, x_low), x_high)
-            y_in = min(max(y, y_bounds[0]), y_bounds[1])
+            y_in = min(max(y, y_low), y_high)
             if x_in == x and y_in == y:
-                return float(cmp_mean[0]), float(cmp_mean[1])
-            return (float(origin[0] + c * x_in - s * y_in),
-                    float(origin[1] + s * x_in + c * y_in))
+                return cmp_x, cmp_y
+            return x_td + c * x_in - s * y_in, y_td + s * x_in + c * y_in
         return foothold
 
 

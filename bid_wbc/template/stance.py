@@ -235,9 +235,11 @@ def plan_stance_floats(params: TemplateParams, nodes: CmpNodes, leg: int, t_star
     (cx, cy), cmp_mean, cmp_rms = focus_with(focus, x_td, y_td, xdot_td, ydot_td,
                                              x_target, y_target)
     if foothold is not None:
-        goal = np.array(foothold(np.array(cmp_mean)), dtype=float)
-        miss = goal - np.array(cmp_mean)
-        if miss @ miss > 1e-24:
+        goal_x, goal_y = foothold(cmp_mean)
+        # a foothold at the mean CMP itself misses by zero (the common case: no arrays)
+        miss = None if goal_x == cmp_mean[0] and goal_y == cmp_mean[1] else \
+            np.array((goal_x, goal_y), dtype=float) - np.array(cmp_mean)
+        if miss is not None and miss @ miss > 1e-24:
             # d cmp_mean / d chi_TD,2,des, the same for x and y: probe with target + 1 m
             probe_target = np.asarray(target) + 1.0
             _, probe, _ = focus_with(focus, x_td, y_td, xdot_td, ydot_td,
