@@ -20,6 +20,9 @@ _BEFORE_STEP = ("t", "com_pos", "com_vel", "phase", "stance_leg", "foot_pos", "f
                 "f_contact", "com_td_target")
 """The fields :meth:`LogWriter.before_step` writes every tick, in the order it unpacks them."""
 
+_MULTIBODY = ("q", "v", "tau", "foot_contact", "foot_force", "foot_force_qp")
+"""The fields :meth:`LogWriter.after_step` writes for a multibody robot, in its order."""
+
 PLAN_POINTS_PER_SEGMENT = 8
 """Points per segment of the logged planned CoM path (``com_plan``, five segments)."""
 
@@ -45,6 +48,9 @@ class LogWriter:
         self.template = template if record_plan else None
         self.joystick = joystick
         self._columns = tuple(self.arrays[name] for name in _BEFORE_STEP)
+        self._f_leg = self.arrays["f_leg"]
+        self._multibody_columns = tuple(self.arrays[name] for name in _MULTIBODY) \
+            if self.multibody else ()
 
     def before_step(self, k: int, t: float, state: RobotState, command: TemplateCommand,
                     output: TrackerOutput, typed: tuple[float, float, float],
@@ -92,16 +98,16 @@ class LogWriter:
         robot its state before the step, the torques the plant applied, the contacts and the
         measured and planned forces on the feet; ``measured``: the measurement after the step.
         :meth:`row` gives the row."""
-        a = self.arrays
-        a["f_leg"][k] = plant.applied_force(measured)
+        self._f_leg[k] = plant.applied_force(measured)
         if self.multibody:
+            q, v, tau, foot_contact, foot_force, foot_force_qp = self._multibody_columns
             before = state.measurement
-            a["q"][k] = before.q
-            a["v"][k] = before.v
-            a["tau"][k] = plant.applied_command
-            a["foot_contact"][k] = before.foot_contact
-            a["foot_force"][k] = measured.foot_force
-            a["foot_force_qp"][k] = output.foot_force
+            q[k] = before.q
+            v[k] = before.v
+            tau[k] = plant.applied_command
+            foot_contact[k] = before.foot_contact
+            foot_force[k] = measured.foot_force
+            foot_force_qp[k] = output.foot_force
         self.buffer.size = k + 1
 
     def row(self, k: int) -> dict[str, np.ndarray]:

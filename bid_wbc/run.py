@@ -127,7 +127,11 @@ class RunEnd(NamedTuple):
 
 def leg_length(state, command, feet: np.ndarray) -> float:
     """Distance from the true CoM to the stance foot (two feet: their middle) [m]."""
-    foot = feet[command.stance_leg] if len(command.stance_legs) == 1 else feet.mean(axis=0)
+    if len(command.stance_legs) == 1:
+        foot = feet[command.stance_leg]
+    else:  # feet.mean(axis=0) of the two rows: their sum over 2.0, entry by entry
+        (ax, ay, az), (bx, by, bz) = feet.tolist()
+        foot = np.array(((ax + bx) / 2.0, (ay + by) / 2.0, (az + bz) / 2.0))
     d = state.true_com_pos - foot
     return math.sqrt(d.dot(d))  # ndarray.dot: np.dot's BLAS product, without its dispatch
 

@@ -173,7 +173,9 @@ class MujocoPlant:
 
     def applied_force(self, measurement: Measurement) -> np.ndarray:
         """Ground force that acted on the robot during the last step (MuJoCo's contacts) [N]."""
-        return measurement.foot_force.sum(axis=0)
+        # foot_force.sum(axis=0) of the two feet's rows: one addition per entry
+        (ax, ay, az), (bx, by, bz) = measurement.foot_force.tolist()
+        return np.array((ax + bx, ay + by, az + bz))
 
     def fell(self, measurement: Measurement) -> str | None:
         """A simulation that diverged has fallen; so has a floating base (the torso) tilted

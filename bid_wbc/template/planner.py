@@ -52,6 +52,15 @@ _KEPT_TARGETS = 32
 """Most plans :meth:`BidPlanner._plan_flat` keeps of one touch-down state, by their targets."""
 
 
+def _exact_key(target: tuple[float, float]) -> tuple:
+    """A target (x, y) [m] as a dict key whose equal keys are the same floats to the bit:
+    equal floats other than zeros are; a zero entry adds the signs of both entries."""
+    if 0.0 in target:
+        x, y = target
+        return (x, y, math.copysign(1.0, x), math.copysign(1.0, y))
+    return target
+
+
 class BidPlanner:
     """The BID running template (paper Sec. III) for one robot.
 
@@ -190,11 +199,12 @@ class BidPlanner:
         target it asks ``target_fn`` for, at the plan's next touch-down (the same time for the
         same inputs): a kept plan of the same ``(leg, t_start [s], pos [m], vel [m/s])`` and
         heading (the reach is in its frame) to the bit is returned when that target is one it
-        was planned for, to the bit (``params`` and ``nodes`` are the planner's, fixed); a plan
-        at a sensed ``foot`` is not kept, nor one from a state or for a target with a zero entry
-        (0.0 and -0.0 are the same key).  The stance previews hit (the joystick's target at the
-        next touch-down moves by round-off from tick to tick, and often back); a flight replan
-        never does, so flight ticks plan without the bookkeeping.
+        was planned for, to the bit (``params`` and ``nodes`` are the planner's, fixed; a target
+        is kept by :func:`_exact_key`, which tells 0.0 from -0.0); a plan at a sensed ``foot``
+        is not kept, nor one from a state with a zero entry.  The stance previews hit (the
+        joystick's target at the next touch-down moves by round-off from tick to tick, and
+        often back; hopping in place at the origin, it stays (0.0, 0.0)); a flight replan never
+        does, so flight ticks plan without the bookkeeping.
         """
         target_fn = self._target_xy(t_now)
         timing = self.timing
@@ -216,21 +226,19 @@ class BidPlanner:
                 target_fn(plan.t_next_touchdown, 1 - leg)
             if len(self._plans) >= _KEPT_STATES:
                 self._plans.clear()
-            self._plans[key] = (plan.t_next_touchdown, {} if 0.0 in target else {target: plan})
+            self._plans[key] = (plan.t_next_touchdown, {_exact_key(target): plan})
             return plan
-        # the same inputs plan the same next touch-down time: its target, asked once; equal
-        # floats other than zeros (0.0 == -0.0) are the same to the bit
+        # the same inputs plan the same next touch-down time: its target, asked once
         t_next, by_target = kept
         target = target_fn(t_next, 1 - leg)
-        kept_target = 0.0 not in target
-        plan = by_target.get(target) if kept_target else None
+        target_key = _exact_key(target)
+        plan = by_target.get(target_key)
         if plan is None:
             plan = plan_stance_floats(params, nodes, leg, t_start, pos, vel, target_fn,
                                       foothold=foothold, memo=memo, target=target)
-            if kept_target:
-                if len(by_target) >= _KEPT_TARGETS:
-                    by_target.clear()
-                by_target[target] = plan
+            if len(by_target) >= _KEPT_TARGETS:
+                by_target.clear()
+            by_target[target_key] = plan
         return plan
 
     def _foothold(self, leg: int, pos: np.ndarray, vel: np.ndarray,

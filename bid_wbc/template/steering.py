@@ -102,13 +102,18 @@ class Joystick:
         x, y = pos.tolist()
         pos[0], pos[1] = x + scale * (c * vx - s * vy), y + scale * (s * vx + c * vy)  # += on floats
         self.yaw = yaw + yaw_rate * dt
-        if self.max_accel is not None:
-            step = self.target_vel - self.vel
-            size = math.hypot(step[0], step[1])
+        if self.max_accel is not None:  # on floats: the vector expressions entry by entry
+            target_x, target_y = self.target_vel.tolist()
+            step_x, step_y = target_x - vx, target_y - vy
+            size = math.hypot(step_x, step_y)
             rate = self.max_accel if self.time_constant is None else \
                 min(self.max_accel, size / self.time_constant)
             limit = rate * dt
-            self.vel += step if size <= limit else step * (limit / size)
+            if size > limit:
+                scale = limit / size
+                step_x, step_y = step_x * scale, step_y * scale
+            vel = self.vel
+            vel[0], vel[1] = vx + step_x, vy + step_y  # += in place
         if self.max_yaw_accel is not None:
             limit = self.max_yaw_accel * dt
             self.yaw_rate += min(max(self.target_yaw_rate - self.yaw_rate, -limit), limit)
