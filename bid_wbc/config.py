@@ -57,6 +57,7 @@ class TemplateParams:
     velocity_error_max: float | None = None  # [m/s], Joystick.absorb (None: the paper)
     sensed_foot_tolerance: float | None = None  # [m], BidPlanner._foothold (None: the paper)
     swing_landing_speed: float = 0.0  # [m/s] on terrain, bid_wbc.template.swing (0: the paper)
+    flat_landing_speed: float = 0.0  # [m/s] the same on the flat floor (0: the paper)
     landing_leg_margin: float | None = None  # [m] on terrain, BidPlanner.step (None: no bound)
     # ((speed [m/s], T_s [s]), ...), bid_wbc.template.timing (None: stance_time, the paper)
     stance_time_schedule: tuple[tuple[float, float], ...] | None = None
@@ -88,9 +89,10 @@ class TemplateParams:
                               src)
         if self.swing_height < 0:
             raise ConfigError("template.swing_height", self.swing_height, "must be >= 0", src)
-        if not 0 <= self.swing_landing_speed <= 10:
-            raise ConfigError("template.swing_landing_speed", self.swing_landing_speed,
-                              "must be >= 0 and <= 10 [m/s]", src)
+        for name in ("swing_landing_speed", "flat_landing_speed"):
+            if not 0 <= getattr(self, name) <= 10:
+                raise ConfigError(f"template.{name}", getattr(self, name),
+                                  "must be >= 0 and <= 10 [m/s]", src)
         if self.landing_leg_margin is not None and not 0 <= self.landing_leg_margin <= 10:
             raise ConfigError("template.landing_leg_margin", self.landing_leg_margin,
                               "must be >= 0 and <= 10 [m]", src)
@@ -190,6 +192,7 @@ _FLOAT_KEYS = {
     "velocity_error_max": dict(strict_min=True, minimum=0.0, maximum=100.0),
     "sensed_foot_tolerance": dict(minimum=0.0, maximum=10.0),
     "swing_landing_speed": dict(minimum=0.0, maximum=10.0),
+    "flat_landing_speed": dict(minimum=0.0, maximum=10.0),
     "landing_leg_margin": dict(minimum=0.0, maximum=10.0),
     "reach_forward": dict(minimum=0.0, maximum=10.0),
     "reach_inward": dict(minimum=0.0, maximum=10.0),

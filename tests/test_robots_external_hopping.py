@@ -120,15 +120,15 @@ def test_g1_runs_on_alternating_legs(tmp_path):
 
 
 def test_g1_runs_at_2_m_s(tmp_path):
-    """``bid-wbc run --robot g1 --speed 2,0 --duration 20`` from standing: no fall, one foot on
-    the ground in each stance, left and right in turn, the last 10 s' mean speed within 10 % of
-    2 m/s; after the first 3 s slip < 1.5 cm, tilt < 10 degrees; no QP fallback, torques within
-    the URDF's limits.  (The row's touch-down CoM within 5 cm of its target on average does not
-    hold yet: 6.6 cm, docs/robots.md.)"""
+    """``bid-wbc run --robot g1 --speed 2,0 --duration 20`` from standing: the G1's running row
+    at 2 m/s, as at 1 m/s."""
     log = _g1_run(tmp_path, " --speed 2,0 --duration 20")
     assert float(log["t"][-1]) > 19.99
+    assert len(mm.stances(log)) >= 60
     mm.assert_one_foot_each_stance_alternating(log, after=0.1)
     assert abs(mm.mean_speed_last(log, 10.0) - 2.0) < 0.2
+    times, com_error, _ = mm.touchdown_errors(log)
+    assert com_error[times >= 3.0].mean() < 0.05
     assert max(mm.slips(log, skip=2)) < 0.015
     assert mm.tilt_deg(log)[log["t"] >= 3.0].max() < 10.0
     assert np.all(log["qp_status"] != 2)

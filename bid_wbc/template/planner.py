@@ -457,7 +457,8 @@ class BidPlanner:
             low = None if margin is None else z - p.touchdown_height - margin
             foot_refs, foot_vel, foot_acc = alternating_refs(
                 stance, (first, second), lifts, lift_time, t, self._swing_shape,
-                0.0 if terrain is None else p.swing_landing_speed, late, low, zdot, p.gravity)
+                p.flat_landing_speed if terrain is None else p.swing_landing_speed, late, low,
+                zdot, p.gravity)
             stance_legs = (stance.leg,) if stance is not None else ()
         if stance is not None:
             if self._td_of is not stance:  # its next touch-down state, kept by _next_after
