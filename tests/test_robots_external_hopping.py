@@ -99,34 +99,20 @@ def _g1_run(tmp_path, extra: str):
     return load_log(out / "log.npz")
 
 
-def test_g1_runs_on_alternating_legs(tmp_path):
-    """``bid-wbc run --robot g1 --speed 1,0 --duration 20`` from standing (controllers/g1.toml:
-    tune's alternating controller with the overrides of controllers/overrides/g1.toml): the
-    G1's running row at 1 m/s: no fall, one foot on the ground in each stance (after the first 0.1 s, standing on both), left
-    and right in turn, the last 10 s' mean
-    speed within 10 % of 1 m/s; after the first 3 s the touch-down CoM within 5 cm of the
+@pytest.mark.parametrize("speed", [1.0, 2.0])
+def test_g1_runs_on_alternating_legs(tmp_path, speed):
+    """``bid-wbc run --robot g1 --speed V,0 --duration 20`` from standing, V = 1 and 2 m/s
+    (controllers/g1.toml: tune's alternating controller with the overrides of
+    controllers/overrides/g1.toml): the G1's running rows: no fall, one foot on the ground in
+    each stance (after the first 0.1 s, standing on both), left and right in turn, the last 10
+    s' mean speed within 10 % of V; after the first 3 s the touch-down CoM within 5 cm of the
     template's target on average, slip < 1.5 cm, tilt < 10 degrees; no QP fallback, torques
     within the URDF's limits."""
-    log = _g1_run(tmp_path, " --speed 1,0 --duration 20")
-    assert len(mm.stances(log)) >= 60
-    mm.assert_one_foot_each_stance_alternating(log, after=0.1)  # it starts on both feet
-    assert abs(mm.mean_speed_last(log, 10.0) - 1.0) < 0.1
-    times, com_error, _ = mm.touchdown_errors(log)
-    assert com_error[times >= 3.0].mean() < 0.05
-    assert max(mm.slips(log, skip=2)) < 0.015
-    assert mm.tilt_deg(log)[log["t"] >= 3.0].max() < 10.0
-    assert np.all(log["qp_status"] != 2)
-    check_torques(log, "g1")
-
-
-def test_g1_runs_at_2_m_s(tmp_path):
-    """``bid-wbc run --robot g1 --speed 2,0 --duration 20`` from standing: the G1's running row
-    at 2 m/s, as at 1 m/s."""
-    log = _g1_run(tmp_path, " --speed 2,0 --duration 20")
+    log = _g1_run(tmp_path, f" --speed {speed:g},0 --duration 20")
     assert float(log["t"][-1]) > 19.99
     assert len(mm.stances(log)) >= 60
-    mm.assert_one_foot_each_stance_alternating(log, after=0.1)
-    assert abs(mm.mean_speed_last(log, 10.0) - 2.0) < 0.2
+    mm.assert_one_foot_each_stance_alternating(log, after=0.1)  # it starts on both feet
+    assert abs(mm.mean_speed_last(log, 10.0) - speed) < 0.1 * speed
     times, com_error, _ = mm.touchdown_errors(log)
     assert com_error[times >= 3.0].mean() < 0.05
     assert max(mm.slips(log, skip=2)) < 0.015
