@@ -58,6 +58,8 @@ class TemplateParams:
     sensed_foot_tolerance: float | None = None  # [m], BidPlanner._foothold (None: the paper)
     swing_landing_speed: float = 0.0  # [m/s] on terrain, bid_wbc.template.swing (0: the paper)
     flat_landing_speed: float = 0.0  # [m/s] the same on the flat floor (0: the paper)
+    # ((speed [m/s], landing speed [m/s]), ...) on the flat floor (None: flat_landing_speed)
+    flat_landing_speed_schedule: tuple[tuple[float, float], ...] | None = None
     landing_leg_margin: float | None = None  # [m] on terrain, BidPlanner.step (None: no bound)
     # ((speed [m/s], T_s [s]), ...), bid_wbc.template.timing (None: stance_time, the paper)
     stance_time_schedule: tuple[tuple[float, float], ...] | None = None
@@ -121,8 +123,13 @@ class TemplateParams:
                                       "(give reach_forward, reach_inward and reach_outward "
                                       "together, or none)", src)
         if self.stance_time_schedule is not None:  # checked, kept as pairs of floats
-            object.__setattr__(self, "stance_time_schedule",
-                               _schedule_pairs(self.stance_time_schedule, src))
+            object.__setattr__(self, "stance_time_schedule", _schedule_pairs(
+                self.stance_time_schedule, "stance_time_schedule", "stance time", "s",
+                lambda t: 0 < t <= 1.0, "> 0 and <= 1 s", src))
+        if self.flat_landing_speed_schedule is not None:
+            object.__setattr__(self, "flat_landing_speed_schedule", _schedule_pairs(
+                self.flat_landing_speed_schedule, "flat_landing_speed_schedule",
+                "landing speed", "m/s", lambda v: 0 <= v <= 10.0, ">= 0 and <= 10 m/s", src))
         if not isinstance(self.replan_stance, bool):
             raise ConfigError("template.replan_stance", self.replan_stance,
                               "must be true or false", src)
@@ -136,21 +143,23 @@ class TemplateParams:
         return self.z_floor + self.apex_height
 
 
-def _schedule_pairs(schedule, source: str | None) -> tuple[tuple[float, float], ...]:
-    """``template.stance_time_schedule`` checked (at least one (speed [m/s], T_s [s]) pair,
-    speeds >= 0 and increasing, each T_s > 0 and <= 1 s) as a tuple of float pairs."""
-    allowed = ("a list of [speed m/s, stance time s] pairs, speeds >= 0 and increasing, "
-               "stance times > 0 and <= 1 s")
+def _schedule_pairs(schedule, key: str, what: str, unit: str, value_ok, value_range: str,
+                    source: str | None) -> tuple[tuple[float, float], ...]:
+    """``template.<key>``, a schedule over the speed, checked (at least one (speed [m/s],
+    value [unit]) pair, speeds >= 0 and increasing, each value ``value_ok``) as a tuple of
+    float pairs."""
+    allowed = (f"a list of [speed m/s, {what} {unit}] pairs, speeds >= 0 and increasing, "
+               f"{what}s {value_range}")
     rows = list(schedule) if isinstance(schedule, (list, tuple)) else None
     if not rows:
-        raise ConfigError("template.stance_time_schedule", schedule, allowed, source)
+        raise ConfigError(f"template.{key}", schedule, allowed, source)
     last = -math.inf
     for row in rows:
         ok = isinstance(row, (list, tuple)) and len(row) == 2 and all(
             isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
             for x in row)
-        if not ok or not (row[0] >= 0 and row[0] > last and 0 < row[1] <= 1.0):
-            raise ConfigError("template.stance_time_schedule", schedule, allowed, source)
+        if not ok or not (row[0] >= 0 and row[0] > last and value_ok(row[1])):
+            raise ConfigError(f"template.{key}", schedule, allowed, source)
         last = row[0]
     return tuple((float(v), float(t)) for v, t in rows)
 
@@ -220,7 +229,8 @@ def _template_values(table: dict, keys, required, source: str | None) -> dict[st
 def template_from_table(table: dict, source: str | None = None) -> TemplateParams:
     """Validate a ``[template]`` table and build :class:`TemplateParams`."""
     check_keys(table, set(_FLOAT_KEYS) | {"cmp_nodes", "first_stance_leg", "gait", "replan_stance",
-                                          "stance_time_schedule"},
+                                          "stance_time_schedule",
+                                          "flat_landing_speed_schedule"},
                "template", source)
     defaults = TemplateParams()
     values = _template_values(table, _FLOAT_KEYS, _REQUIRED, source)
@@ -233,6 +243,7 @@ def template_from_table(table: dict, source: str | None = None) -> TemplateParam
     values["gait"] = table.get("gait", defaults.gait)
     values["replan_stance"] = table.get("replan_stance", defaults.replan_stance)
     values["stance_time_schedule"] = table.get("stance_time_schedule")
+    values["flat_landing_speed_schedule"] = table.get("flat_landing_speed_schedule")
     return TemplateParams(source=source, **values)
 
 

@@ -98,25 +98,20 @@ def test_pushes_are_rejected(speed, force, duration):
 PUSHES_40_NS = [(0.0, 200.0, 0.0), (0.0, -200.0, 0.0), (200.0, 0.0, 0.0), (-200.0, 0.0, 0.0)]
 
 
-@pytest.mark.parametrize("force", PUSHES_40_NS, ids=["left", "right", "forward", "backward"])
-def test_40_Ns_pushes_at_2_m_s(force):
-    """``bid-wbc run --robot biped3d --speed 2,0 --duration 12 --push F@6:6.2``: 40 N s to
-    either side, forwards and backwards: no fall; the touch-down errors are back under 5 cm
-    within 3 s."""
+@pytest.mark.parametrize("speed, force", [(2.0, f) for f in PUSHES_40_NS]
+                         + [(3.5, f) for f in PUSHES_40_NS[:2]],
+                         ids=["2-left", "2-right", "2-forward", "2-backward", "3.5-left",
+                              "3.5-right"])
+def test_40_Ns_pushes(speed, force):
+    """``bid-wbc run --robot biped3d --speed V,0 --duration 12 --push F@6:6.2``: 40 N s to
+    either side, forwards and backwards at 2 m/s, to either side at 3.5 m/s (Wensing and Orin's
+    3D-SLIP humanoid rejected 40 N s lateral at 3.5 m/s): no fall; the touch-down errors are
+    back under 5 cm within 3 s; no QP fallback, torques within limits."""
     start, end = 6.0, 6.2
-    log = run(2.0, 12.0, push=(force, start, end))
+    log = run(speed, 12.0, push=(force, start, end))
     times, com_error, _ = mb.touchdown_errors(log)
     recovered = times > end + 3.0
     assert recovered.any() and np.all(com_error[recovered] < 0.05)
-    mb.assert_no_fallback_and_torques_within_limits(log, "biped3d")
-
-
-@pytest.mark.parametrize("force", PUSHES_40_NS[:2], ids=["left", "right"])
-def test_40_Ns_lateral_pushes_at_3_5_m_s_are_survived(force):
-    """``bid-wbc run --robot biped3d --speed 3.5,0 --duration 12 --push F@6:6.2`` (Wensing and
-    Orin's 3D-SLIP humanoid rejected 40 N s lateral at 3.5 m/s): no fall, no QP fallback,
-    torques within limits.  (The touch-down errors after 3 s are 4-10 cm, not yet under 5 cm.)"""
-    log = run(3.5, 12.0, push=(force, 6.0, 6.2))
     mb.assert_no_fallback_and_torques_within_limits(log, "biped3d")
 
 

@@ -11,7 +11,7 @@ from bid_wbc.template import BidPlanner
 from bid_wbc.template.horizontal import CmpNodes
 from bid_wbc.template.stance import VerticalMemo
 from bid_wbc.template.steering import Joystick
-from bid_wbc.template.timing import StanceTiming, scheduled_stance_time
+from bid_wbc.template.timing import StanceTiming, scheduled
 
 SCHEDULE = ((3.5, 0.15), (4.5, 0.13))
 
@@ -19,7 +19,7 @@ SCHEDULE = ((3.5, 0.15), (4.5, 0.13))
 @pytest.mark.parametrize("speed, expected", [(0.0, 0.15), (3.5, 0.15), (4.0, 0.14),
                                              (4.25, 0.135), (4.5, 0.13), (7.0, 0.13)])
 def test_the_schedule_is_linear_between_its_pairs_and_constant_beyond(speed, expected):
-    assert scheduled_stance_time(SCHEDULE, speed) == pytest.approx(expected, abs=1e-12)
+    assert scheduled(SCHEDULE, speed) == pytest.approx(expected, abs=1e-12)
 
 
 def test_without_a_schedule_or_on_its_first_value_every_stance_plans_as_the_paper():

@@ -20,12 +20,14 @@ from .horizontal import CmpNodes
 from .stance import VerticalMemo
 
 
-def scheduled_stance_time(schedule, speed: float) -> float:
-    """T_s [s] of ``schedule`` ((speed [m/s], T_s [s]) pairs, speeds increasing) at the
-    horizontal touch-down ``speed`` [m/s]: linear between pairs, the end values beyond them."""
+def scheduled(schedule, speed: float) -> float:
+    """The value of ``schedule`` ((speed [m/s], value) pairs, speeds increasing) at the
+    horizontal ``speed`` [m/s]: linear between pairs, the end values beyond them (T_s [s] of
+    ``stance_time_schedule`` at the touch-down speed, the swing's landing speed [m/s] of
+    ``flat_landing_speed_schedule`` at the CoM's)."""
     speeds = [v for v, _ in schedule]
-    times = [t for _, t in schedule]
-    return float(np.interp(speed, speeds, times))
+    values = [t for _, t in schedule]
+    return float(np.interp(speed, speeds, values))
 
 
 class StanceTiming:
@@ -51,7 +53,7 @@ class StanceTiming:
         if schedule is None:
             return self.base
         speed = math.hypot(float(vel_td[0]), float(vel_td[1]))
-        ticks = max(2, round(scheduled_stance_time(schedule, speed) / self.dt))
+        ticks = max(2, round(scheduled(schedule, speed) / self.dt))
         if ticks == self._base_ticks:
             return self.base
         kept = self._kept.get(ticks)
