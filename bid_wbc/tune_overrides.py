@@ -18,8 +18,10 @@ the shipped controllers/<name>.toml is written (tests/test_tune.py); a path is t
 
 Every mistake is one :class:`~bid_wbc.errors.ConfigError`, before anything is written: an
 unknown key, a value of another kind than the key's (a number, an integer, true/false, a
-string, or for ``template.stance_time_schedule`` a list of [number, number] pairs), a value the controller's own checks reject, a value equal to tune's (nothing to
-override), ``unset`` of a key tune does not write, a key given twice.
+string, or for a schedule over speed, ``template.stance_time_schedule`` and
+``template.flat_landing_speed_schedule``, a list of [number, number] pairs), a value the
+controller's own checks reject, a value equal to tune's (nothing to override), ``unset`` of a
+key tune does not write, a key given twice.
 """
 from __future__ import annotations
 

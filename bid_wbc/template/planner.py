@@ -329,17 +329,17 @@ class BidPlanner:
         pos_td, vel_td = first.next_touchdown_floats(p.gravity)  # _next_after(first, t)
         return first, self._plan_flat(1 - first.leg, first.t_next_touchdown, pos_td, vel_td, t)
 
-    def _landing_speed(self, com_vel) -> float:
+    def _landing_speed(self, com_vel: tuple) -> float:
         """The swing foot's downward speed at touch-down [m/s]: ``swing_landing_speed`` on
         terrain; on the flat floor ``flat_landing_speed``, or with a
-        ``flat_landing_speed_schedule`` its value at the CoM's horizontal speed."""
+        ``flat_landing_speed_schedule`` its value at the CoM's horizontal speed (``com_vel``:
+        three Python floats [m/s])."""
         p = self.params
         if self.terrain is not None:
             return p.swing_landing_speed
         if p.flat_landing_speed_schedule is None:
             return p.flat_landing_speed
-        return scheduled(p.flat_landing_speed_schedule,
-                         math.hypot(float(com_vel[0]), float(com_vel[1])))
+        return scheduled(p.flat_landing_speed_schedule, math.hypot(com_vel[0], com_vel[1]))
 
     def _absorb(self, vel_td: np.ndarray) -> None:
         """With ``velocity_error_max``, a touch-down velocity ``vel_td`` [m/s] that differs from
@@ -469,7 +469,7 @@ class BidPlanner:
             low = None if margin is None else z - p.touchdown_height - margin
             foot_refs, foot_vel, foot_acc = alternating_refs(
                 stance, (first, second), lifts, lift_time, t, self._swing_shape,
-                self._landing_speed(com_vel), late, low, zdot, p.gravity)
+                self._landing_speed(vel_floats), late, low, zdot, p.gravity)
             stance_legs = (stance.leg,) if stance is not None else ()
         if stance is not None:
             if self._td_of is not stance:  # its next touch-down state, kept by _next_after
