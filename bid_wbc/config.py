@@ -61,6 +61,9 @@ class TemplateParams:
     # ((speed [m/s], landing speed [m/s]), ...) on the flat floor (None: flat_landing_speed)
     flat_landing_speed_schedule: tuple[tuple[float, float], ...] | None = None
     landing_leg_margin: float | None = None  # [m] on terrain, BidPlanner.step (None: no bound)
+    # [m] the apex of a flight over an obstacle above its top (None: apex_height), template.ground
+    obstacle_apex_height: float | None = None
+    obstacle_foothold_margin: float = 0.0  # [m] a sole's footholds further from obstacles, .sole
     # ((speed [m/s], T_s [s]), ...), bid_wbc.template.timing (None: stance_time, the paper)
     stance_time_schedule: tuple[tuple[float, float], ...] | None = None
     source: str | None = field(default=None, compare=False)
@@ -98,6 +101,12 @@ class TemplateParams:
         if self.landing_leg_margin is not None and not 0 <= self.landing_leg_margin <= 10:
             raise ConfigError("template.landing_leg_margin", self.landing_leg_margin,
                               "must be >= 0 and <= 10 [m]", src)
+        if self.obstacle_apex_height is not None and not 0 < self.obstacle_apex_height <= 10:
+            raise ConfigError("template.obstacle_apex_height", self.obstacle_apex_height,
+                              "must be > 0 and <= 10 [m]", src)
+        if not 0 <= self.obstacle_foothold_margin <= 1:
+            raise ConfigError("template.obstacle_foothold_margin", self.obstacle_foothold_margin,
+                              "must be >= 0 and <= 1 [m]", src)
         if not isinstance(self.cmp_nodes, int) or isinstance(self.cmp_nodes, bool) \
                 or not 6 <= self.cmp_nodes <= 200:
             raise ConfigError("template.cmp_nodes", self.cmp_nodes,
@@ -203,6 +212,8 @@ _FLOAT_KEYS = {
     "swing_landing_speed": dict(minimum=0.0, maximum=10.0),
     "flat_landing_speed": dict(minimum=0.0, maximum=10.0),
     "landing_leg_margin": dict(minimum=0.0, maximum=10.0),
+    "obstacle_apex_height": dict(strict_min=True, minimum=0.0, maximum=10.0),
+    "obstacle_foothold_margin": dict(minimum=0.0, maximum=1.0),
     "reach_forward": dict(minimum=0.0, maximum=10.0),
     "reach_inward": dict(minimum=0.0, maximum=10.0),
     "reach_outward": dict(minimum=0.0, maximum=10.0),

@@ -75,20 +75,32 @@ class Patch:
         return cx + min(max(dx, -hx), hx), cy + min(max(dy, -hy), hy)
 
     def off_obstacle(self, x: float, y: float, margin: float,
-                     ahead: tuple[float, float] | None) -> tuple[float, float]:
+                     ahead: tuple[float, float] | None,
+                     prior: tuple[float, float] | None = None) -> tuple[float, float]:
         """A rectangle's point at least ``margin`` outside it: across the nearest side, or with
         a travel direction ``ahead`` (dx, dy), along it across the side the travel leaves the
-        rectangle by (the foot goes over the obstacle, not back)."""
+        rectangle by (the foot goes over the obstacle, not back).  With ``prior`` ((x, y) [m],
+        the foot before this one) too, the nearer of that exit and the one back along the
+        travel, where the one back still lies ahead of ``prior``."""
         if ahead is None or (ahead[0] == 0.0 and ahead[1] == 0.0):
             return self.nearest_outside(x, y, margin)
-        cx, cy = self.centre
         ux, uy = ahead
+        t = self._exit(x, y, ux, uy, margin)
+        if prior is not None:
+            back = self._exit(x, y, -ux, -uy, margin)
+            bx, by = x - ux * back, y - uy * back
+            if back < t and (bx - prior[0]) * ux + (by - prior[1]) * uy > 0.0:
+                return bx, by
+        return x + ux * t, y + uy * t
+
+    def _exit(self, x: float, y: float, ux: float, uy: float, margin: float) -> float:
+        """The distance (in units of |(ux, uy)|) from (x, y) along (ux, uy) to where it leaves
+        the rectangle grown by ``margin`` [m] (the nearest exit of the slabs; 0 outside)."""
+        cx, cy = self.centre
         hx, hy = self.half[0] + margin, self.half[1] + margin
-        # leave the rectangle grown by the margin along (ux, uy): the nearest exit of the slabs
         exits = [t for t in ((cx + math.copysign(hx, ux) - x) / ux if ux else math.inf,
                              (cy + math.copysign(hy, uy) - y) / uy if uy else math.inf) if t >= 0]
-        t = min(exits) if exits else 0.0
-        return x + ux * t, y + uy * t
+        return min(exits) if exits else 0.0
 
     def nearest_outside(self, x: float, y: float, margin: float) -> tuple[float, float]:
         """The point at least ``margin`` outside the edge nearest to (x, y) (rectangles: across
@@ -121,6 +133,7 @@ class Terrain:
     steps: tuple[tuple[float, float, float], ...] = ()
     patches: tuple[Patch, ...] = ()
     margin: float = DEFAULT_MARGIN
+    obstacle_margin: float | None = None  # [m] footholds from an obstacle (None: margin)
     _edges: np.ndarray = field(default=None, repr=False, compare=False)  # type: ignore[assignment]
     _obstacles: tuple = field(default=(), repr=False, compare=False)
 
@@ -188,9 +201,11 @@ class Terrain:
                     top = patch.height
         return top
 
-    def with_margin(self, margin: float) -> "Terrain":
-        """This terrain with footholds ``margin`` [m] from its edges (the ground is the same)."""
-        return Terrain(self.kind, self.floor, self.steps, self.patches, float(margin))
+    def with_margin(self, margin: float, obstacle_margin: float | None = None) -> "Terrain":
+        """This terrain with footholds ``margin`` [m] from its edges and ``obstacle_margin``
+        [m] from its obstacles (None: ``margin``); the ground is the same."""
+        return Terrain(self.kind, self.floor, self.steps, self.patches, float(margin),
+                       None if obstacle_margin is None else float(obstacle_margin))
 
     def edge_distance(self, x: float, y: float) -> float:
         """Distance [m] from (x, y) to the nearest edge where the ground height changes
@@ -217,7 +232,9 @@ class Terrain:
         (a foot on each step in turn, none skipped because its band sent the foot ahead); at a
         box the nearer side is kept when it lies ahead of the prior foot (a foot short of the
         box stays on the floor rather than stretch onto it).  An obstacle: a point on it or within ``margin`` of it moves off it, across
-        its nearest side (with ``ahead``: along the travel, across the side it leaves by).
+        its nearest side (with ``ahead``: along the travel, across the side it leaves by, or with
+        ``prior`` back across the side it entered by where that is nearer and ahead of
+        ``prior``), keeping ``obstacle_margin`` (if set) instead of ``margin``.
         """
         m = self.margin
         if self.kind == "steps":
@@ -244,11 +261,12 @@ class Terrain:
             x, y = stone.nearest_inside(x, y, m)
             return x, y, stone.height
         elif self.kind == "boxes":
+            clear = m if self.obstacle_margin is None else self.obstacle_margin
             for box in self.patches:
                 d = box.signed_distance(x, y)
                 if not box.foothold:
-                    if d < m:
-                        x, y = box.off_obstacle(x, y, m, ahead)
+                    if d < clear:
+                        x, y = box.off_obstacle(x, y, clear, ahead, prior)
                         break
                     continue
                 if abs(d) < m:
@@ -295,7 +313,7 @@ class Terrain:
         return Terrain(self.kind, self.floor + dz,
                        tuple((x0, x1, h + dz) for x0, x1, h in self.steps),
                        tuple(Patch(p.centre, p.height + dz, p.radius, p.half, p.foothold)
-                             for p in self.patches), self.margin)
+                             for p in self.patches), self.margin, self.obstacle_margin)
 
 
 def terrain_from_json(text: str, source: str = "log['terrain']") -> Terrain:

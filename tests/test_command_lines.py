@@ -207,7 +207,8 @@ ADJUST: dict[str, Adjust] = {
        for speed in (1, 2)},
     **{f"bid-wbc run --robot biped3d --scenario {name}{out}":
        run_elsewhere(length, "tests/test_multibody_terrain.py", seconds=2)
-       for name, length, folder in (("box_jump", "9 s", "box"), ("stairs_up_down", "14 s", "stairs"))
+       for name, length, folder in (("box_jump", "9 s", "box"), ("stairs_up_down", "14 s", "stairs"),
+                                    ("hurdles", "9 s", "hurdles"))
        for out in ("", f" --out /tmp/{folder}")},
     "bid-wbc run --robot biped3d --controller biped3d_raibert --speed 2,0 --duration 20": Adjust(
         "its 20 s are tests/test_multibody_raibert.py's run of the same command (the README's "
@@ -260,9 +261,6 @@ NOT_RUN = {  # lines of the README and docs/*.md that claim no result, name a co
     "bid-wbc sweep": "robustness.md names the command; its block holds the lines",
     "bid-wbc sweep-report": "robustness.md names the command; its block holds the lines",
     "bid-wbc check-robot ROBOT": "robots.md gives the synopsis (its block runs check-robot g1)",
-    "bid-wbc run --robot biped3d --scenario hurdles --out /tmp/hurdles": (
-        "terrain.md, biped3d on terrain: it stumbles over the hurdles, its legs touching them "
-        "(the run is not a row)"),
     "bid-wbc run --robot biped3d --scenario stepping_stones_sole --out /tmp/stones": (
         FALLS + ": terrain.md, biped3d on terrain: on its second stance"),
     "bid-wbc bench": "performance.md names the command of its table (as 'bench --json' below)",

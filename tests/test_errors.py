@@ -63,6 +63,14 @@ def controller_with(tmp_path, old: str, new: str) -> Path:
      "template.landing_leg_margin"),
     ("stance_time = 0.15", "stance_time = 0.15\nlanding_leg_margin = -0.01",
      "template.landing_leg_margin"),
+    ("stance_time = 0.15", "stance_time = 0.15\nobstacle_apex_height = 0.0",
+     "template.obstacle_apex_height"),
+    ("stance_time = 0.15", 'stance_time = 0.15\nobstacle_apex_height = "high"',
+     "template.obstacle_apex_height"),
+    ("stance_time = 0.15", "stance_time = 0.15\nobstacle_foothold_margin = -0.03",
+     "template.obstacle_foothold_margin"),
+    ("stance_time = 0.15", "stance_time = 0.15\nobstacle_foothold_margin = 2.0",
+     "template.obstacle_foothold_margin"),
 ])
 def test_bad_controller_values_name_the_field(tmp_path, old, new, field, capsys):
     path = controller_with(tmp_path, old, new)

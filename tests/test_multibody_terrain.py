@@ -123,10 +123,65 @@ def test_stairs_up_and_down_run():
     assert heights >= {round(0.1 * k, 6) for k in range(11)}
 
 
-@pytest.mark.parametrize("name", ["box_jump", "stairs_up_down"])
-def test_every_touch_down_holds_the_whole_sole_on_its_support(name):
+def test_hurdles_run():
+    """``bid-wbc run --robot biped3d --scenario hurdles``: over three 0.2 m high, 0.15 m deep
+    hurdles at 1.5 m/s, 9 s: status ok, no QP fallback, torques within the URDF's limits, both
+    feet past the last hurdle, every stance on the floor, back at the running speed."""
+    result = run("hurdles")
+    assert result.summary["status"] == "ok", result.summary["reason"]
+    log = result.log
+    mb.assert_no_fallback_and_torques_within_limits(log, "biped3d")
+    last = max(box["centre"][0] + 0.5 * box["size"][0]
+               for box in load_scenario("hurdles").terrain.to_table()["box"])
+    assert log["foot_pos"][-1, :, 0].min() > last + 1.0
+    assert all(float(log["foot_targets"][a - 1, 0, 2]) == 0.0 for a, _ in mb.stances(log))
+    assert np.mean(log["com_vel"][-500:, 0]) == pytest.approx(1.5, abs=0.1)
+
+
+def leg_geoms_nearest_hurdles(log, name: str) -> dict[int, tuple[float, float, str]]:
+    """Per hurdle geom: (least distance [m], time [s], body) of any geom of the robot below its
+    torso (the legs' and feet's collision and visual geoms) to it, from the log's ``q`` replayed
+    in MuJoCo's model of the scenario (``mj_geomDistance``, every other tick within 1.5 m)."""
+    import mujoco
+
+    from bid_wbc.sim.mujoco_model import StateMap, build_mujoco_model
+
+    robot = load_robot("biped3d")
+    model, _ = build_mujoco_model(robot, 0.001, load_scenario(name).terrain)
+    data, state = mujoco.MjData(model), StateMap(robot, model)
+    hurdles = [g for g in range(model.ngeom) if model.geom(g).name.startswith("terrain_")]
+    world, torso = 0, model.body("torso").id
+    legs = [g for g in range(model.ngeom) if model.geom_bodyid[g] not in (world, torso)]
+    nearest: dict[int, tuple[float, float, str]] = {}
+    for k in range(0, len(log["t"]), 2):
+        state.to_mujoco(log["q"][k], log["v"][k], data.qpos, data.qvel)
+        mujoco.mj_kinematics(model, data)
+        for h in hurdles:
+            if abs(data.qpos[0] - model.geom_pos[h][0]) > 1.5:
+                continue
+            for g in legs:
+                distance = mujoco.mj_geomDistance(model, data, g, h, 0.5, None)
+                if h not in nearest or distance < nearest[h][0]:
+                    body = model.body(model.geom_bodyid[g]).name
+                    nearest[h] = (distance, float(log["t"][k]), body)
+    return nearest
+
+
+def test_no_foot_or_leg_link_touches_a_hurdle():
+    """Every geom of the legs and feet (MuJoCo's collision spheres and the links' visual boxes
+    and capsules) stays clear of every hurdle over the whole run; without the obstacle bump and
+    the footholds kept off the hurdles a shank passed 12 cm through one."""
+    nearest = leg_geoms_nearest_hurdles(run("hurdles").log, "hurdles")
+    assert len(nearest) == 3  # the legs came within 1.5 m of each hurdle
+    assert min(distance for distance, _, _ in nearest.values()) > 0.0, nearest
+
+
+@pytest.mark.parametrize("name, grounds", [("box_jump", 2), ("stairs_up_down", 11),
+                                           ("hurdles", 1)])
+def test_every_touch_down_holds_the_whole_sole_on_its_support(name, grounds):
     """Every contact point of each stance foot lies on the support planned for it, at least
-    2 cm inside its edges (until a fall, tilted past 20 degrees).  (Before the sole's
+    2 cm inside its edges (until a fall, tilted past 20 degrees); at the hurdles the floor's
+    edges are the hurdles' faces.  (Before the sole's
     footholds, box_jump landed on the box with two corners 3 cm off its rim.)"""
     result = run(name)
     robot = load_robot("biped3d")
@@ -142,4 +197,4 @@ def test_every_touch_down_holds_the_whole_sole_on_its_support(name):
     assert max(dz for _, _, dz in rows) < ON_SUPPORT, rows
     heights = {round(float(result.log["foot_targets"][a - 1, 0, 2]), 6)
                for a, _ in mb.stances(result.log)}
-    assert len(heights) >= 2  # it did step onto the terrain
+    assert len(heights) >= grounds  # it did step onto the terrain (the hurdles: only the floor)

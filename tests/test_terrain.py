@@ -329,7 +329,8 @@ def test_a_sole_lifted_next_to_a_rim_rises_before_it_moves():
                               "box": [{"centre": [4.0, 0.0], "size": [2.0, 1.0], "height": 0.3}]})
     lift, target, radius, height = np.array([2.83, 0.0, 0.0]), np.array([3.7, 0.0, 0.3]), 0.108, 0.12
     paper = swing_lift(box, lift, target, height, radius)
-    h, window = swing_shape(box, lift, target, height, radius)
+    h, window, bump, _ = swing_shape(box, lift, target, height, radius)
+    assert bump == 0.0  # no obstacle
     assert paper > 0.6 and window[0] > 0.0 and h < paper - 0.2
     for s in np.linspace(0.02, 0.98, 400):
         x, y, z = swing_values(lift, target, 0.0, 1.0, s, h, 0.0, window)[0]
@@ -341,7 +342,7 @@ def test_a_sole_lifted_next_to_a_rim_rises_before_it_moves():
         assert z >= max(rim) + 0.5 * height * l - 0.011, (s, z, max(rim))
     flat = terrain_from_table({"kind": "steps", "steps": [[10.0, 11.0, 0.1]]})
     assert swing_shape(flat, lift, np.array([3.4, 0.0, 0.0]), height, radius) == \
-        (height, (0.0, 1.0))
+        (height, (0.0, 1.0), 0.0, 0.5)
     np.testing.assert_array_equal(
         swing_position(lift, target, 0.0, 1.0, 0.4, h),
         swing_values(lift, target, 0.0, 1.0, 0.4, h, 0.0, (0.0, 1.0))[0])

@@ -18,7 +18,11 @@ blend does not already climb; on flat ground h is ``swing_height``.
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
+
+from .swing import lift_exponents
 
 SAMPLES = 24
 """Interior samples of the normalised swing time s."""
@@ -41,6 +45,34 @@ _BLEND = _min_jerk(_S)
 _LIFT = 16.0 * _S ** 2 * (1.0 - _S) ** 2
 _ANGLES = np.linspace(0.0, 2.0 * np.pi, _RING, endpoint=False)
 _DISC = np.vstack((np.zeros((1, 2)), np.column_stack((np.cos(_ANGLES), np.sin(_ANGLES)))))
+
+
+PAPER_WINDOW = (0.0, 1.0)
+"""The swing's horizontal blend over the whole swing (the paper's spline)."""
+OBSTACLE_CLEARANCE = 0.03
+"""A sole passing over an obstacle keeps this much more above its top where it crosses its
+faces [m], besides the flat floor's clearance (the swing foot tracks its spline to a centimetre
+or two, and the foot's box is deeper than its contact points)."""
+PEAK_RANGE = (0.25, 0.75)
+"""The obstacle bump's peak s_p is kept within this range of s: a peak nearer an end would
+climb or drop its whole height in a sliver of the swing."""
+
+
+class SwingShape(NamedTuple):
+    """How a swing spline (:func:`~bid_wbc.template.swing.swing_values`) rises: the lift h [m]
+    of its quartic, the window of s of its horizontal blend, and the bump e [m] peaking at
+    s_p (``peak``) of a swing over an obstacle."""
+
+    lift: float
+    window: tuple[float, float] = PAPER_WINDOW
+    bump: float = 0.0
+    peak: float = 0.5
+
+
+def _bump_samples(peak: float) -> np.ndarray:
+    """The bump l_p(s) peaking at ``peak`` at the samples of s."""
+    a, b = lift_exponents(peak)
+    return (_S / peak) ** a * ((1.0 - _S) / (1.0 - peak)) ** b
 
 
 def _horizontal_blend(window: tuple[float, float]) -> np.ndarray:
@@ -77,8 +109,6 @@ def swing_lift(terrain, lift_pos: np.ndarray, target: np.ndarray, swing_height: 
     return swing_height + max(need, 0.0)
 
 
-PAPER_WINDOW = (0.0, 1.0)
-"""The swing's horizontal blend over the whole swing (the paper's spline)."""
 WINDOWS = (PAPER_WINDOW, (0.15, 1.0), (0.3, 1.0))
 """The windows of s over which :func:`swing_shape` may run the horizontal blend: the foot may
 rise first.  Windows ending before s = 1 (the foot moving before it comes down) made
@@ -88,7 +118,7 @@ LIFT_GAIN = 0.05
 
 
 def swing_shape(terrain, lift_pos: np.ndarray, target: np.ndarray, swing_height: float,
-                radius: float) -> tuple[float, tuple[float, float]]:
+                radius: float) -> SwingShape:
     """The lift h [m] and the window of s of the horizontal blend of a swing over terrain: of
     :data:`WINDOWS`, the one with the least :func:`swing_lift`, another than the paper's (0, 1)
     only where it lowers the lift by more than :data:`LIFT_GAIN`.  A path that crosses a rim
@@ -98,12 +128,12 @@ def swing_shape(terrain, lift_pos: np.ndarray, target: np.ndarray, swing_height:
     without trying the others."""
     best_h, best = swing_lift(terrain, lift_pos, target, swing_height, radius), WINDOWS[0]
     if best_h <= swing_height + LIFT_GAIN:
-        return best_h, best
+        return SwingShape(best_h, best)
     for window in WINDOWS[1:]:
         h = swing_lift(terrain, lift_pos, target, swing_height, radius, window)
         if h < best_h - LIFT_GAIN:
             best_h, best = h, window
-    return best_h, best
+    return SwingShape(best_h, best)
 
 
 def inverse_blend(beta: float) -> float:
@@ -119,6 +149,25 @@ def inverse_blend(beta: float) -> float:
     return 0.5 * (lo + hi)
 
 
+def _crossing(patch, lift_pos, target, radius: float) -> tuple[float, float] | None:
+    """The part (beta_in, beta_out) of the straight line from ``lift_pos`` to ``target`` (the
+    blend b from 0 to 1) over the obstacle rectangle ``patch`` grown by ``radius`` [m] (slabs);
+    None where the line misses it."""
+    x0, y0 = float(lift_pos[0]), float(lift_pos[1])
+    x1, y1 = float(target[0]), float(target[1])
+    (cx, cy), (hx, hy) = patch.centre, patch.half
+    lo, hi = 0.0, 1.0
+    for start, delta, centre, half in ((x0, x1 - x0, cx, hx + radius),
+                                       (y0, y1 - y0, cy, hy + radius)):
+        if delta == 0.0:
+            if abs(start - centre) > half:
+                return None
+            continue
+        a, b = (centre - half - start) / delta, (centre + half - start) / delta
+        lo, hi = max(lo, min(a, b)), min(hi, max(a, b))
+    return (lo, hi) if lo <= hi else None
+
+
 def obstacle_lift(obstacles, lift_pos: np.ndarray, target: np.ndarray, radius: float,
                   window: tuple[float, float] = (0.0, 1.0)) -> float:
     """The least h - swing_height [m] for which the sole (``radius`` [m]) is above the top of
@@ -126,23 +175,13 @@ def obstacle_lift(obstacles, lift_pos: np.ndarray, target: np.ndarray, radius: f
     enters and leaves it: the samples of :func:`ground_under_path` may fall either side of a
     face, and over a hurdle the lift is least at the faces (l(s) grows towards the middle of the
     swing).  A face at the lift-off or the target itself (l = 0) asks nothing."""
-    x0, y0, z0 = (float(c) for c in lift_pos)
-    x1, y1, z1 = (float(c) for c in target)
+    z0, z1 = float(lift_pos[2]), float(target[2])
     need = 0.0
     for patch in obstacles:
-        (cx, cy), (hx, hy) = patch.centre, patch.half
-        lo, hi = 0.0, 1.0  # the part of the straight line inside the grown rectangle (slabs)
-        for start, delta, centre, half in ((x0, x1 - x0, cx, hx + radius),
-                                           (y0, y1 - y0, cy, hy + radius)):
-            if delta == 0.0:
-                if abs(start - centre) > half:
-                    lo, hi = 1.0, 0.0
-                continue
-            a, b = (centre - half - start) / delta, (centre + half - start) / delta
-            lo, hi = max(lo, min(a, b)), min(hi, max(a, b))
-        if lo > hi:
+        crossing = _crossing(patch, lift_pos, target, radius)
+        if crossing is None:
             continue
-        for beta in (lo, hi):
+        for beta in crossing:
             s = window[0] + (window[1] - window[0]) * inverse_blend(beta)
             lift = 16.0 * s * s * (1.0 - s) * (1.0 - s)
             if lift > 1e-6:
@@ -150,16 +189,56 @@ def obstacle_lift(obstacles, lift_pos: np.ndarray, target: np.ndarray, radius: f
     return need
 
 
+def obstacle_swing_shape(terrain, lift_pos: np.ndarray, target: np.ndarray,
+                         swing_height: float, radius: float) -> SwingShape | None:
+    """The shape of a swing from ``lift_pos`` to ``target`` (3,) [m] whose path crosses an
+    obstacle (None if it crosses none): the flat floor's quartic lift ``swing_height`` plus the
+    bump e l_p(s) of :mod:`~bid_wbc.template.swing` peaking at the time s_p the foot is over the
+    middle of the (highest) obstacle it crosses (within :data:`PEAK_RANGE`), e the least for
+    which the sole (``radius`` [m]) keeps the flat floor's clearance ``swing_height`` l(s) above
+    the ground along the path, sampled, and :data:`OBSTACLE_CLEARANCE` more at the obstacle's
+    faces exactly (over the obstacle the bump and the straight blend leave the sole lowest
+    there)."""
+    crossed = None
+    for patch in terrain.obstacles:
+        crossing = _crossing(patch, lift_pos, target, radius)
+        if crossing is not None and (crossed is None or patch.height > crossed[0].height):
+            crossed = (patch, crossing)
+    if crossed is None:
+        return None
+    patch, (beta_in, beta_out) = crossed
+    low, high = PEAK_RANGE
+    peak = min(max(inverse_blend(0.5 * (beta_in + beta_out)), low), high)
+    bump = _bump_samples(peak)
+    z0, z1 = float(lift_pos[2]), float(target[2])
+    ground = ground_under_path(terrain, lift_pos, target, radius)
+    need = float(np.max((ground - (z0 + (z1 - z0) * _BLEND) - TOLERANCE) / bump))
+    a, b = lift_exponents(peak)
+    for beta in (beta_in, beta_out):
+        s = inverse_blend(beta)
+        if 0.0 < s < 1.0:
+            at_face = (s / peak) ** a * ((1.0 - s) / (1.0 - peak)) ** b
+            need = max(need, (patch.height + OBSTACLE_CLEARANCE - (z0 + (z1 - z0) * beta))
+                       / at_face)
+    return SwingShape(swing_height, PAPER_WINDOW, max(need, 0.0), peak)
+
+
 def terrain_swing_shape(terrain, sole_radius: float | None, lift_pos: np.ndarray,
-                        target: np.ndarray, swing_height: float) -> tuple[float, tuple[float, float]]:
-    """The lift h [m] and the window of s of the horizontal blend of a swing on terrain from
-    ``lift_pos`` to ``target`` (3,) [m]: a sole of radius ``sole_radius`` [m] clears the ground
-    under its path, rising first where a rim lies near its lift-off (:func:`swing_shape`); on
-    terrain with obstacles the massless foot (no sole) clears what lies under its path
-    (:func:`swing_lift`); else the foot clears the height difference to its target as well as
-    ``swing_height``: h = swing_height + |z_target - z_lift|."""
+                        target: np.ndarray, swing_height: float) -> SwingShape:
+    """The shape of a swing on terrain from ``lift_pos`` to ``target`` (3,) [m]: over an
+    obstacle the flat floor's lift and a bump over the obstacle (:func:`obstacle_swing_shape`,
+    the foot a disc of ``sole_radius`` [m], or a point if None); else a sole clears the
+    ground under its path, rising first where a rim lies near its lift-off
+    (:func:`swing_shape`); else the massless foot (no sole) clears what lies under its path on
+    terrain with obstacles (:func:`swing_lift`), and elsewhere the height difference to its
+    target as well as ``swing_height``: h = swing_height + |z_target - z_lift|."""
+    if terrain.obstacles:
+        over = obstacle_swing_shape(terrain, lift_pos, target, swing_height,
+                                    0.0 if sole_radius is None else sole_radius)
+        if over is not None:
+            return over
     if sole_radius is not None:
         return swing_shape(terrain, lift_pos, target, swing_height, sole_radius)
     if terrain.obstacles:
-        return swing_lift(terrain, lift_pos, target, swing_height, 0.0), PAPER_WINDOW
-    return swing_height + abs(float(target[2]) - float(lift_pos[2])), PAPER_WINDOW
+        return SwingShape(swing_lift(terrain, lift_pos, target, swing_height, 0.0))
+    return SwingShape(swing_height + abs(float(target[2]) - float(lift_pos[2])))

@@ -23,7 +23,8 @@ def two_feet_refs(stance, first, offsets, lifts: list, lift_time: list, t: float
     stance point, the current ``stance``'s foot (held) or in flight the ``first`` upcoming
     plan's (on the swing splines landing at its start).  ``lifts``: the lift-off positions
     ((x, y, z) [m] per leg), ``lift_time`` their times [s], ``t`` now [s];
-    ``swing_shape(leg, target, z_lift)``: the lift h [m] and window of a swing."""
+    ``swing_shape(leg, target, z_lift)``: the :class:`~bid_wbc.template.clearance.SwingShape`
+    of a swing (lift h [m], window, obstacle bump [m] and its peak)."""
     x, y, z = (first.foot if stance is None else stance.foot).tolist()
     targets = [(x + dx, y + dy, z + dz) for dx, dy, dz in offsets]  # foot + offset per entry
     if stance is not None:
@@ -61,10 +62,10 @@ def alternating_refs(stance, plans, lifts: list, lift_time: list, t: float, swin
         if stance is not None and leg == stance.leg:
             continue
         lift = lifts[leg]
-        height, window = swing_shape(leg, plan.foot, lift[2])
+        height, window, bump, peak = swing_shape(leg, plan.foot, lift[2])
         refs[leg], vel, acc = swing_values(  # a plan's foot: a float64 array
             lift, plan.foot.tolist(), lift_time[leg], plan.t_start, t, height, landing_speed,
-            window)
+            window, bump, peak)
         if vel is not None:  # else the foot rests: zero velocity and acceleration
             vels[leg], accs[leg] = vel, acc
         if stance is None and plan is first:

@@ -112,6 +112,9 @@ def plan_on_terrain(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, 
                                      prior=(float(plan.foot[0]), float(plan.foot[1])))
         new_next = next_foot[2]
         new_over = terrain.obstacle_top(plan.foot[:2], next_foot[:2])
+        if params.obstacle_apex_height is not None and new_over > -math.inf:
+            # the apex Delta z_apex,des above this ground is obstacle_apex_height above the top
+            new_over += params.obstacle_apex_height - params.apex_height
         if new_stance == z_stance and new_next == z_next and new_over == over:
             break
         z_stance, z_next, over = new_stance, new_next, new_over

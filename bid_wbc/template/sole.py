@@ -32,7 +32,9 @@ class Sole:
                      default=0.0)
         return cls(radius) if radius > 0.0 else None
 
-    def footholds(self, terrain):
+    def footholds(self, terrain, obstacle_margin: float = 0.0):
         """``terrain`` whose footholds keep the whole sole ``terrain.margin`` [m] from every
-        edge: the foot frame ``margin + radius`` from it."""
-        return terrain.with_margin(terrain.margin + self.radius)
+        edge, the foot frame ``margin + radius`` from it, and ``obstacle_margin`` [m] more from
+        an obstacle (the leg above a foot that lands just past a hurdle leans over it)."""
+        margin = terrain.margin + self.radius
+        return terrain.with_margin(margin, margin + obstacle_margin if obstacle_margin else None)

@@ -13,6 +13,17 @@ landing with velocity -V.  The paper's spline meets the ground with zero vertica
 that the last tens of milliseconds of a swing lie within millimetres of the ground and a foot
 that tracks a centimetre low touches down that much earlier, with the CoM higher than planned.
 
+A swing over an obstacle (:func:`bid_wbc.template.clearance.swing_shape`) adds a bump e l_p(s)
+to the height whose peak lies at s_p, the time the foot is over the obstacle:
+
+    l_p(s) = s^a (1 - s)^b / (s_p^a (1 - s_p)^b),   a = max(2, 2 s_p / (1 - s_p)),
+                                                    b = max(2, 2 (1 - s_p) / s_p),
+
+1 at s_p, its largest value, with zero velocity at lift-off and touch-down (a, b >= 2);
+s_p = 1/2 gives 16 s^2 (1 - s)^2.  A hurdle near the end of a swing's path is crossed late in
+the swing: the symmetric quartic would have to rise several times the hurdle's height at
+mid-swing for its flanks to clear the hurdle's faces.
+
 A window [a, e] of s (0 <= a < e <= 1) runs the horizontal blend between s = a and s = e
 (:func:`horizontal_time`): with a > 0 the foot rises before it moves (a swing that lifts off
 next to a rim it must clear, :func:`bid_wbc.template.clearance.swing_shape`), with e < 1 it
@@ -51,14 +62,15 @@ def swing_state(lift_pos: np.ndarray, target: np.ndarray, t_lift: float, t_land:
 
 def swing_values(lift_pos, target, t_lift: float, t_land: float, t: float,
                  lift_height: float, landing_speed: float = 0.0,
-                 window: tuple[float, float] = (0.0, 1.0)
-                 ) -> tuple[tuple, tuple | None, tuple | None]:
+                 window: tuple[float, float] = (0.0, 1.0), bump: float = 0.0,
+                 peak: float = 0.5) -> tuple[tuple, tuple | None, tuple | None]:
     """:func:`swing_state` as three tuples of floats (x, y, z), for a caller that writes them
     into its own arrays; the velocity and acceleration are None (zero) when the foot rests.
     ``landing_speed`` V [m/s]: the landing term of the module docstring (0: none);
     ``window`` (a, e): the horizontal blend runs from s = a to s = e (:func:`horizontal_time`;
-    (0, 1): the paper's spline).  ``lift_pos`` and ``target``: (x, y, z) [m] as three Python
-    floats each."""
+    (0, 1): the paper's spline); ``bump`` e [m] and ``peak`` s_p: the obstacle's bump
+    e l_p(s) (module docstring, :func:`lift_profile`; e = 0: none).  ``lift_pos`` and
+    ``target``: (x, y, z) [m] as three Python floats each."""
     duration = t_land - t_lift
     raw = 1.0 if duration <= 0.0 else (t - t_lift) / duration
     s = 0.0 if raw < 0.0 else raw
@@ -78,6 +90,11 @@ def swing_values(lift_pos, target, t_lift: float, t_land: float, t: float,
     dd_blend = 60.0 * s * u * w * rate * rate
     d_lift = 32.0 * lift_height * s * u * w * rate
     dd_lift = 32.0 * lift_height * (1.0 - 6.0 * s + 6.0 * s * s) * rate * rate
+    if bump:
+        shape, d_shape, dd_shape = lift_profile(s, peak)
+        position = (position[0], position[1], position[2] + bump * shape)
+        d_lift += bump * d_shape * rate
+        dd_lift += bump * dd_shape * rate * rate
     d_xy, dd_xy = d_blend, dd_blend
     start, end = window
     if start or end != 1.0:
@@ -96,6 +113,24 @@ def swing_values(lift_pos, target, t_lift: float, t_land: float, t: float,
         velocity = (velocity[0], velocity[1], velocity[2] + vz)
         acceleration = (acceleration[0], acceleration[1], acceleration[2] + az)
     return position, velocity, acceleration
+
+
+def lift_exponents(peak: float) -> tuple[float, float]:
+    """The exponents (a, b) of the bump l_p(s) = s^a (1 - s)^b / (s_p^a (1 - s_p)^b) peaking at
+    s_p = ``peak`` in (0, 1) (module docstring)."""
+    return max(2.0, 2.0 * peak / (1.0 - peak)), max(2.0, 2.0 * (1.0 - peak) / peak)
+
+
+def lift_profile(s: float, peak: float) -> tuple[float, float, float]:
+    """The bump l_p(s) peaking at s_p = ``peak`` (module docstring) and its first and second
+    derivatives in s, at the normalised swing time ``s`` in [0, 1]."""
+    a, b = lift_exponents(peak)
+    if s <= 0.0 or s >= 1.0:
+        return 0.0, 0.0, 0.0
+    u = 1.0 - s
+    value = (s / peak) ** a * (u / (1.0 - peak)) ** b
+    slope = a / s - b / u
+    return value, value * slope, value * (slope * slope - a / (s * s) - b / (u * u))
 
 
 def horizontal_time(s: float, window: tuple[float, float]) -> float:
