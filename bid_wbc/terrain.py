@@ -19,7 +19,8 @@ heights are world z [m], the path runs along +x:
   Delta z_apex,des above its top (:meth:`Terrain.obstacle_top`).
 
 ``margin`` [m] (default 0.05): a foothold keeps at least this distance from every edge where
-the ground height changes (:meth:`Terrain.foothold`).
+the ground height changes (:meth:`Terrain.foothold`).  A stone or box and its geometry:
+:class:`~bid_wbc.terrain_patch.Patch`.
 """
 from __future__ import annotations
 
@@ -29,6 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import ConfigError
+from .terrain_patch import Patch
 from .tomlio import check_keys, finite_float, number
 
 KINDS = ("flat", "steps", "stones", "boxes")
@@ -37,90 +39,6 @@ MAX_ITEMS = 10_000
 """Most steps, stones or boxes of one terrain."""
 OBSTACLE_STEP = 0.02
 """Spacing of the samples along a step's line that :meth:`Terrain.obstacle_top` checks [m]."""
-
-
-@dataclass(frozen=True)
-class Patch:
-    """A raised (or lowered) horizontal patch: a disc (``radius``) or an axis-aligned rectangle
-    (``half`` half-sizes), top at ``height`` [m]."""
-
-    centre: tuple[float, float]
-    height: float
-    radius: float | None = None
-    half: tuple[float, float] | None = None
-    foothold: bool = True
-    """False: an obstacle, never a foothold (a box with ``foothold = false``)."""
-
-    def signed_distance(self, x: float, y: float) -> float:
-        """Distance [m] from (x, y) to the patch's edge, negative inside."""
-        dx, dy = x - self.centre[0], y - self.centre[1]
-        if self.radius is not None:
-            return math.hypot(dx, dy) - self.radius
-        qx, qy = abs(dx) - self.half[0], abs(dy) - self.half[1]
-        outside = math.hypot(max(qx, 0.0), max(qy, 0.0))
-        return outside + min(max(qx, qy), 0.0)
-
-    def nearest_inside(self, x: float, y: float, margin: float) -> tuple[float, float]:
-        """The point at least ``margin`` inside the edge nearest to (x, y) (the centre when the
-        patch is smaller than the margin)."""
-        cx, cy = self.centre
-        dx, dy = x - cx, y - cy
-        if self.radius is not None:
-            r = max(self.radius - margin, 0.0)
-            d = math.hypot(dx, dy)
-            if d <= r:
-                return x, y
-            return cx + dx * r / d, cy + dy * r / d
-        hx, hy = max(self.half[0] - margin, 0.0), max(self.half[1] - margin, 0.0)
-        return cx + min(max(dx, -hx), hx), cy + min(max(dy, -hy), hy)
-
-    def off_obstacle(self, x: float, y: float, margin: float,
-                     ahead: tuple[float, float] | None,
-                     prior: tuple[float, float] | None = None) -> tuple[float, float]:
-        """A rectangle's point at least ``margin`` outside it: across the nearest side, or with
-        a travel direction ``ahead`` (dx, dy), along it across the side the travel leaves the
-        rectangle by (the foot goes over the obstacle, not back).  With ``prior`` ((x, y) [m],
-        the foot before this one) too, the nearer of that exit and the one back along the
-        travel, where the one back still lies ahead of ``prior``."""
-        if ahead is None or (ahead[0] == 0.0 and ahead[1] == 0.0):
-            return self.nearest_outside(x, y, margin)
-        ux, uy = ahead
-        t = self._exit(x, y, ux, uy, margin)
-        if prior is not None:
-            back = self._exit(x, y, -ux, -uy, margin)
-            bx, by = x - ux * back, y - uy * back
-            if back < t and (bx - prior[0]) * ux + (by - prior[1]) * uy > 0.0:
-                return bx, by
-        return x + ux * t, y + uy * t
-
-    def _exit(self, x: float, y: float, ux: float, uy: float, margin: float) -> float:
-        """The distance (in units of |(ux, uy)|) from (x, y) along (ux, uy) to where it leaves
-        the rectangle grown by ``margin`` [m] (the nearest exit of the slabs; 0 outside)."""
-        cx, cy = self.centre
-        hx, hy = self.half[0] + margin, self.half[1] + margin
-        exits = [t for t in ((cx + math.copysign(hx, ux) - x) / ux if ux else math.inf,
-                             (cy + math.copysign(hy, uy) - y) / uy if uy else math.inf) if t >= 0]
-        return min(exits) if exits else 0.0
-
-    def nearest_outside(self, x: float, y: float, margin: float) -> tuple[float, float]:
-        """The point at least ``margin`` outside the edge nearest to (x, y) (rectangles: across
-        the nearest side)."""
-        cx, cy = self.centre
-        dx, dy = x - cx, y - cy
-        if self.radius is not None:
-            r = self.radius + margin
-            d = math.hypot(dx, dy)
-            if d >= r:
-                return x, y
-            if d == 0.0:
-                return cx + r, cy
-            return cx + dx * r / d, cy + dy * r / d
-        hx, hy = self.half[0] + margin, self.half[1] + margin
-        if abs(dx) >= hx or abs(dy) >= hy:
-            return x, y
-        if hx - abs(dx) <= hy - abs(dy):
-            return cx + math.copysign(hx, dx if dx else 1.0), y
-        return x, cy + math.copysign(hy, dy if dy else 1.0)
 
 
 @dataclass(frozen=True)
@@ -134,6 +52,8 @@ class Terrain:
     patches: tuple[Patch, ...] = ()
     margin: float = DEFAULT_MARGIN
     obstacle_margin: float | None = None  # [m] footholds from an obstacle (None: margin)
+    # [m] (along x, along y) footholds inside a rectangular stone's edges (None: margin)
+    stone_margin: tuple[float, float] | None = None
     _edges: np.ndarray = field(default=None, repr=False, compare=False)  # type: ignore[assignment]
     _obstacles: tuple = field(default=(), repr=False, compare=False)
 
@@ -201,11 +121,15 @@ class Terrain:
                     top = patch.height
         return top
 
-    def with_margin(self, margin: float, obstacle_margin: float | None = None) -> "Terrain":
-        """This terrain with footholds ``margin`` [m] from its edges and ``obstacle_margin``
-        [m] from its obstacles (None: ``margin``); the ground is the same."""
+    def with_margin(self, margin: float, obstacle_margin: float | None = None,
+                    stone_margin: tuple[float, float] | None = None) -> "Terrain":
+        """This terrain with footholds ``margin`` [m] from its edges, ``obstacle_margin`` [m]
+        from its obstacles and ``stone_margin`` (x, y) [m] inside a rectangular stone's edges
+        (None: ``margin``); the ground is the same."""
         return Terrain(self.kind, self.floor, self.steps, self.patches, float(margin),
-                       None if obstacle_margin is None else float(obstacle_margin))
+                       None if obstacle_margin is None else float(obstacle_margin),
+                       None if stone_margin is None else (float(stone_margin[0]),
+                                                          float(stone_margin[1])))
 
     def edge_distance(self, x: float, y: float) -> float:
         """Distance [m] from (x, y) to the nearest edge where the ground height changes
@@ -258,7 +182,7 @@ class Terrain:
                     break
         elif self.kind == "stones":
             stone = min(self.patches, key=lambda p: p.signed_distance(x, y))
-            x, y = stone.nearest_inside(x, y, m)
+            x, y = stone.nearest_inside(x, y, m, self.stone_margin)
             return x, y, stone.height
         elif self.kind == "boxes":
             clear = m if self.obstacle_margin is None else self.obstacle_margin
@@ -313,7 +237,8 @@ class Terrain:
         return Terrain(self.kind, self.floor + dz,
                        tuple((x0, x1, h + dz) for x0, x1, h in self.steps),
                        tuple(Patch(p.centre, p.height + dz, p.radius, p.half, p.foothold)
-                             for p in self.patches), self.margin, self.obstacle_margin)
+                             for p in self.patches), self.margin, self.obstacle_margin,
+                       self.stone_margin)
 
 
 def terrain_from_json(text: str, source: str = "log['terrain']") -> Terrain:

@@ -12,8 +12,9 @@ import pytest
 from bid_wbc.errors import ConfigError
 from bid_wbc.run import RunOptions, simulate
 from bid_wbc.scenario import load_scenario, scenario_from_dict
-from bid_wbc.template.clearance import obstacle_lift
-from bid_wbc.template.swing import swing_position
+from bid_wbc.template.clearance import (OBSTACLE_CLEARANCE, obstacle_lift,
+                                        obstacle_swing_shape)
+from bid_wbc.template.swing import lift_profile, swing_position, swing_values
 from bid_wbc.terrain import terrain_from_table
 
 APEX = 1.1          # Delta z_apex,des of controllers/paper.toml [m]
@@ -103,6 +104,78 @@ def test_the_swing_lift_clears_an_obstacle_at_its_faces():
 
     assert lowest_over(SWING_HEIGHT + need) > 0.0
     assert lowest_over(SWING_HEIGHT) < 0.0
+
+
+def test_the_bump_peaks_at_its_peak_and_its_derivatives_are_its_slopes():
+    """l_p(s) = s^a (1 - s)^b / (s_p^a (1 - s_p)^b): 1 at s_p and less elsewhere, 0 with zero
+    slope at both ends, 16 s^2 (1 - s)^2 for s_p = 1/2; its first and second derivatives
+    against central differences of its values."""
+    s = np.linspace(0.0, 1.0, 2001)
+    for peak in (0.3, 0.5, 0.62, 0.75):
+        values = np.array([lift_profile(t, peak)[0] for t in s])
+        assert values.max() == pytest.approx(1.0, abs=1e-6)
+        assert s[np.argmax(values)] == pytest.approx(peak, abs=1e-3)
+        assert values[0] == values[-1] == 0.0
+        assert lift_profile(1e-4, peak)[0] < 1e-6 and lift_profile(1.0 - 1e-4, peak)[0] < 1e-6
+        h = 1e-5
+        for t in (0.1, 0.4, 0.7, 0.9):
+            value, slope, curvature = lift_profile(t, peak)
+            up, down = lift_profile(t + h, peak)[0], lift_profile(t - h, peak)[0]
+            assert slope == pytest.approx((up - down) / (2 * h), rel=1e-6, abs=1e-9)
+            assert curvature == pytest.approx((up - 2 * value + down) / h ** 2, rel=1e-4, abs=1e-4)
+    quartic = 16.0 * s ** 2 * (1.0 - s) ** 2
+    assert np.allclose([lift_profile(t, 0.5)[0] for t in s], quartic, atol=1e-12)
+
+
+def test_a_leading_foot_clears_a_hurdle_near_the_end_of_its_path():
+    """The leading foot of biped3d's crossing: from 1.3 m before a 0.2 m hurdle's near face to
+    0.158 m past its far face (the hurdle at 83-94 % of the path).  The bump peaks while the
+    foot is over the hurdle; the sole (a 0.108 m disc, 24 points on its rim) clears the top by
+    at least OBSTACLE_CLEARANCE at the faces, sampled at 4,001 points with the spline's own
+    velocities checked against differences of its positions, and the highest point of the
+    swing is far below the 0.6-0.9 m the symmetric quartic needed."""
+    radius, swing = 0.108, 0.12
+    terrain = terrain_from_table({"kind": "boxes", "box": [
+        {"centre": [3.5, 0.0], "size": [0.15, 1.2], "height": 0.2, "foothold": False}]})
+    lift_pos, target = np.array([2.17, 0.0, 0.0]), np.array([3.733, 0.0, 0.0])
+    h, window, bump, peak = obstacle_swing_shape(terrain, lift_pos, target, swing, radius)
+    assert h == swing and window == (0.0, 1.0) and bump > 0.0 and 0.5 < peak <= 0.75
+    s = np.linspace(0.0, 1.0, 4001)
+    points = np.array([swing_values(lift_pos.tolist(), target.tolist(), 0.0, 1.0, t, h, 0.0,
+                                    window, bump, peak)[0] for t in s])
+    rim = np.linspace(0.0, 2.0 * np.pi, 24, endpoint=False)
+    lowest = np.inf
+    for (x, y, z) in points:
+        xs, ys = x + radius * np.cos(rim), y + radius * np.sin(rim)
+        if (np.abs(xs - 3.5) <= 0.075).any():
+            lowest = min(lowest, z - 0.2)
+    assert lowest >= OBSTACLE_CLEARANCE - 0.005, lowest
+    assert points[:, 2].max() < 0.5
+    k = 1500
+    velocity = swing_values(lift_pos.tolist(), target.tolist(), 0.0, 1.0, s[k], h, 0.0, window,
+                            bump, peak)[1]
+    assert velocity[2] == pytest.approx((points[k + 1, 2] - points[k - 1, 2])
+                                        / (s[k + 1] - s[k - 1]), rel=1e-4)
+    # a swing that crosses no obstacle has no bump
+    assert obstacle_swing_shape(terrain, lift_pos, np.array([3.2, 0.0, 0.0]), swing,
+                                radius) is None
+
+
+def test_a_foothold_short_of_an_obstacle_may_stay_short_of_it():
+    """With the travel's direction and the foot before it: a point nearer the obstacle's near
+    side moves back across it when that still lies ahead of the prior foot; else over it."""
+    terrain = terrain_from_table({"kind": "boxes", "margin": 0.05, "box": [
+        {"centre": [1.0, 0.0], "size": [0.2, 1.0], "height": 0.2, "foothold": False}]})
+    forward = (1.0, 0.0)
+    assert terrain.foothold(0.88, 0.0, ahead=forward, prior=(0.3, 0.0)) == \
+        pytest.approx((0.85, 0.0, 0.0))
+    assert terrain.foothold(1.12, 0.0, ahead=forward, prior=(0.3, 0.0)) == \
+        pytest.approx((1.15, 0.0, 0.0))
+    assert terrain.foothold(0.88, 0.0, ahead=forward, prior=(0.86, 0.0)) == \
+        pytest.approx((1.15, 0.0, 0.0))  # back would not be ahead of the prior foot
+    wider = terrain.with_margin(0.05, 0.08)  # obstacle_margin
+    assert wider.foothold(1.12, 0.0, ahead=forward, prior=(0.3, 0.0)) == \
+        pytest.approx((1.18, 0.0, 0.0))
 
 
 def test_an_obstacle_is_never_a_foothold():

@@ -111,12 +111,12 @@ def test_stepping_stones_every_foot_on_its_stone():
 def test_stepping_stones_sized_for_a_sole():
     """examples/scenarios/stepping_stones_sole.toml: 40 seeded 0.30 x 0.20 m rectangles after a
     start platform, 0.10-0.25 m apart edge to edge (measured here from the centres and sizes).
-    The point mass runs it from standing: every stance foot at least the margin inside the stone
-    under it, the stones taken in order, the last one reached.  (biped3d falls at 1.47 s,
-    docs/terrain.md.)"""
+    The point mass runs it from standing, running up on the platform: every stance foot at
+    least the margin inside the stone under it, the stones taken in order, the last one reached.
+    (biped3d falls at 5.45 s, after the third stone, docs/terrain.md.)"""
     scenario = load_scenario("stepping_stones_sole")
     platform, *stones = scenario.terrain.patches
-    assert platform.half == (0.4, 0.3) and len(stones) == 40
+    assert platform.half == pytest.approx((1.655, 0.3)) and len(stones) == 40
     assert all(stone.half == (0.15, 0.1) for stone in stones)
     xs = np.array([stone.centre[0] for stone in stones])
     edge_gaps = np.diff(xs) - 0.30
@@ -391,6 +391,70 @@ def test_foothold_puts_the_mean_cmp_on_it():
     # the apex of the plan is Delta z_apex,des above the higher ground
     z_to, zdot_to = moved.takeoff_pos[2], moved.takeoff_vel[2]
     assert z_to + zdot_to**2 / (2 * params.gravity) == pytest.approx(0.2 + APEX, abs=1e-9)
+
+
+def test_a_sole_on_a_rectangular_stone_keeps_every_contact_point_inside():
+    """biped3d's sole (contact points at +-0.10 m along and +-0.04 m across the foot) on a
+    0.30 x 0.20 m stone with a 2 cm margin: the footholds of points all over and around the
+    stone put each of the four contact points (the foot turned to the path, +x) at least 2 cm
+    inside the stone's edges, computed here from the points; and they use the room there is,
+    +-3 cm along and +-4 cm across (a disc of the sole's radius would leave +-2.2 cm and none)."""
+    from bid_wbc.robot import load_robot
+    from bid_wbc.template.sole import Sole
+
+    points = load_robot("biped3d").contact_points
+    sole = Sole.of_points(points)
+    assert sole.half == pytest.approx((0.10, 0.04)) and sole.radius == pytest.approx(0.1077, abs=1e-4)
+    stone = {"centre": [1.0, 0.2], "size": [0.30, 0.20], "height": 0.05}
+    terrain = sole.footholds(terrain_from_table({"kind": "stones", "margin": 0.02,
+                                                 "stone": [stone]}))
+    reached = []
+    for x in np.linspace(0.7, 1.3, 25):
+        for y in np.linspace(-0.1, 0.5, 25):
+            fx, fy, fz = terrain.foothold(x, y)
+            assert fz == 0.05
+            for px, py, _ in points[0]:
+                inside = min(0.15 - abs(fx + px - 1.0), 0.10 - abs(fy + py - 0.2))
+                assert inside >= 0.02 - 1e-9, (x, y, fx, fy)
+            reached.append((fx, fy))
+    reached = np.array(reached)
+    assert reached[:, 0].min() == pytest.approx(0.97) and reached[:, 0].max() == pytest.approx(1.03)
+    assert reached[:, 1].min() == pytest.approx(0.16) and reached[:, 1].max() == pytest.approx(0.24)
+
+
+def test_a_long_stone_is_run_up_on_and_the_stones_are_taken_in_turn():
+    """On stepping_stones_sole.toml's start platform the runner runs up while the first stone
+    is more than 1.5 strides ahead and another stride fits on the platform; on a stone the size
+    of the sole it never does.  A stance previewed after a foot on stone i is planned on stone
+    i + 1, even where the CoM half a stance after its touch-down is nearer stone i."""
+    from bid_wbc.config import load_controller
+    from bid_wbc.template import CmpNodes
+    from bid_wbc.template.stones import plan_on_stones, running_up, stride_length
+
+    params = load_controller("paper").template
+    terrain = load_scenario("stepping_stones_sole").terrain
+    platform, first, second = terrain.patches[:3]
+    stride = stride_length(params, 1.2)
+    assert stride == pytest.approx(1.2 * (0.15 + 2 * np.sqrt(2 * 0.1 / 9.81)))
+    vel = np.array([1.2, 0.0, -1.4])
+
+    def at(x):  # a touch-down whose foot estimate (half a stance later) is at x
+        return np.array([x - 0.5 * params.stance_time * 1.2, 0.0, 1.0])
+    assert running_up(params, terrain, at(0.0), vel, 0.0)  # standing: every stride fits
+    assert running_up(params, terrain, at(first.centre[0] - 1.6 * stride), vel, 1.2)
+    assert not running_up(params, terrain, at(first.centre[0] - 1.4 * stride), vel, 1.2)
+    assert not running_up(params, terrain, at(first.centre[0]), vel, 1.2)  # a small stone
+    nodes = CmpNodes(params.stance_time, params.cmp_nodes)
+    near_first = at(first.centre[0] + 0.6 * (second.centre[0] - first.centre[0]) * 0.5)
+    plan = plan_on_stones(params, nodes, terrain, 0, 0.0, near_first, vel, 1.2,
+                          prior=(float(first.centre[0]), float(first.centre[1])))
+    def stone_of(plan):
+        inside = [patch.signed_distance(float(plan.foot[0]), float(plan.foot[1]))
+                  for patch in terrain.patches]
+        assert min(inside) < 0.0
+        return int(np.argmin(inside))
+    assert stone_of(plan) == 2
+    assert stone_of(plan_on_stones(params, nodes, terrain, 0, 0.0, near_first, vel, 1.2)) == 1
 
 
 def test_planner_on_terrain_needs_sensed_contact():

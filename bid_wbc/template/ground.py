@@ -36,7 +36,7 @@ from ..errors import NoPlanError
 from .horizontal import CmpNodes
 from .reach import FootholdFn
 from .stance import StanceGround, StancePlan, TargetFn, plan_stance
-from .stones import plan_on_stones
+from .stones import plan_on_stones, running_up
 
 MAX_ITERATIONS = 4
 
@@ -80,8 +80,9 @@ def plan_on_terrain(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, 
     (:meth:`Terrain.foothold`); ``near_foot``: with ``foot``, where the mean CMP may lie around
     the measured foot (default: on it).
     """
-    if terrain.kind == "stones":
-        return plan_on_stones(params, nodes, terrain, leg, t_start, pos_td, vel_td, speed, foot)
+    if terrain.kind == "stones" and not running_up(params, terrain, pos_td, vel_td, speed, foot):
+        return plan_on_stones(params, nodes, terrain, leg, t_start, pos_td, vel_td, speed, foot,
+                              prior=prior)
     forward = (float(vel_td[0]), float(vel_td[1])) if ahead else None
     if foot is not None:
         z_stance = float(foot[2])

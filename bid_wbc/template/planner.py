@@ -106,8 +106,8 @@ class BidPlanner:
         self._td_velocity: np.ndarray | None = None  # planned CoM velocity (2,) at touch-down
         self._expected: tuple[np.ndarray, np.ndarray] | None = None  # replan_stance: see replan
         self.sole = sole if terrain is not None else None
-        self.terrain = terrain if self.sole is None else \
-            self.sole.footholds(terrain, params.obstacle_foothold_margin)
+        self.terrain = terrain if self.sole is None else self.sole.footholds(
+            terrain, params.obstacle_foothold_margin)
         self._first_ground: float | None = None  # terrain: ground under the next foot [m]
         self._td_height = -np.inf  # terrain: CoM height of the predicted touch-down [m]
         self._plans: dict[tuple, tuple[float, dict]] = {}  # kept plans, see _plan_flat
@@ -115,8 +115,7 @@ class BidPlanner:
         self._target_at: tuple | None = None  # (t_now, the target function), see _target_xy
         self.reach = FootReach.of(params)  # None: the paper's template (no leg to reach with)
         self._offsets: tuple | None = None  # (yaw, its sign, the two feet's offsets)
-        # flat floor: the swing of a foot that starts in the air, of one that lifts off the floor
-        self._flat_swings = (SwingShape(0.0), SwingShape(params.swing_height))
+        self._flat_swings = (SwingShape(0.0), SwingShape(params.swing_height))  # air, floor
 
     def _foot_offset(self, leg: int) -> np.ndarray:
         """Two-foot gait: offset of the foot of ``leg`` from the stance point, along the
@@ -138,10 +137,9 @@ class BidPlanner:
 
     def _swing_shape(self, leg: int, target: np.ndarray, z_lift: float | None = None
                      ) -> SwingShape:
-        """How the swing spline rises (:func:`~bid_wbc.template.swing.swing_values`): the lift
-        h [m] ``swing_height`` for a foot that lifted off the floor (within 1 cm of it), none for
-        a foot that starts in the air (a multibody robot dropped from its apex), the paper's
-        window (0, 1), no obstacle bump; on terrain
+        """How the swing spline rises (:func:`~bid_wbc.template.swing.swing_values`): lift h
+        = ``swing_height`` off the floor (within 1 cm of it), none from the air (a multibody
+        robot dropped from its apex), window (0, 1), no bump; on terrain
         :func:`~bid_wbc.template.clearance.terrain_swing_shape`.  ``z_lift``: the height of
         ``lift_pos[leg]`` when the caller has it as a float [m]."""
         if self.terrain is not None:

@@ -22,19 +22,29 @@ class Sole:
     point from the foot frame."""
 
     radius: float
+    half: tuple[float, float] | None = None
+    """The largest |x| and |y| [m] of a contact point in the foot frame (None: the disc)."""
 
     @classmethod
     def of_points(cls, points) -> "Sole | None":
         """The sole of the feet whose contact points (one (k, 3) array [m] per foot, in the foot
         frame) are ``points``; None when no foot has a point off its frame (a point foot: the
         paper's template)."""
-        radius = max((float(np.max(np.hypot(p[:, 0], p[:, 1]))) for p in points if len(p)),
-                     default=0.0)
-        return cls(radius) if radius > 0.0 else None
+        points = [np.asarray(p, dtype=float) for p in points if len(p)]
+        radius = max((float(np.max(np.hypot(p[:, 0], p[:, 1]))) for p in points), default=0.0)
+        if not radius > 0.0:
+            return None
+        half = (max(float(np.max(np.abs(p[:, 0]))) for p in points),
+                max(float(np.max(np.abs(p[:, 1]))) for p in points))
+        return cls(radius, half)
 
     def footholds(self, terrain, obstacle_margin: float = 0.0):
         """``terrain`` whose footholds keep the whole sole ``terrain.margin`` [m] from every
         edge, the foot frame ``margin + radius`` from it, and ``obstacle_margin`` [m] more from
-        an obstacle (the leg above a foot that lands just past a hurdle leans over it)."""
+        an obstacle (the leg above a foot that lands just past a hurdle leans over it); on a
+        rectangular stone the foot frame ``margin + half`` from its edges, per axis."""
         margin = terrain.margin + self.radius
-        return terrain.with_margin(margin, margin + obstacle_margin if obstacle_margin else None)
+        stone = None if self.half is None else (terrain.margin + self.half[0],
+                                                terrain.margin + self.half[1])
+        return terrain.with_margin(margin, margin + obstacle_margin if obstacle_margin else None,
+                                   stone)

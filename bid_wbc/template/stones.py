@@ -19,6 +19,12 @@ on stone i (centres c_i, ground z_i) plans as follows:
    to the nearest point of the stone (chi_TD,2,des chosen so that the mean CMP lands there).
 
 After the last stone the runner stays on it (running in place).
+
+A stone long enough for several strides (a start platform) is run on like flat ground first
+(:func:`running_up`): the joystick's plan with footholds on the stone, while the next stone is
+more than :data:`RUN_UP_STRIDES` strides ahead of the foot and another stride fits on this one.
+A robot standing still cannot reach a stone 0.55 m ahead in one stance: it reaches the
+running speed first.  The step off such a stone is timed from the foot, not the stone's centre.
 """
 from __future__ import annotations
 
@@ -34,6 +40,49 @@ from .vertical import plan_vertical
 
 APEX_RANGE = 0.5
 """Stepping stones: the apex may rise up to this much above the touch-down height [m]."""
+RUN_UP_STRIDES = 1.5
+"""The stones' plan takes over from the run-up on a long stone once the next stone lies within
+this many strides of the foot [strides]."""
+
+
+def stride_length(params: TemplateParams, speed: float) -> float:
+    """The length [m] of a stride at ``speed`` u [m/s] with the design heights: u (T_s + T_f),
+    T_f = 2 sqrt(2 (Delta z_apex,des - Delta z_TD,des) / g) (a flight from and to the
+    touch-down height)."""
+    rise = params.apex_height - params.touchdown_height
+    return speed * (params.stance_time + 2.0 * float(np.sqrt(2.0 * rise / params.gravity)))
+
+
+def _length(patch) -> float:
+    """A stone's length along x [m]."""
+    return 2.0 * (patch.radius if patch.radius is not None else patch.half[0])
+
+
+def running_up(params: TemplateParams, terrain, pos_td: np.ndarray, vel_td: np.ndarray,
+               speed: float, foot: np.ndarray | None = None) -> bool:
+    """Whether the stance touching down at ``pos_td``, ``vel_td`` (its ``foot`` (3,) when
+    measured) runs up on a long stone (module docstring): the next stone's centre more than
+    :data:`RUN_UP_STRIDES` strides (:func:`stride_length` at ``speed``) ahead of the foot, and
+    the foot a stride or more from this stone's far edge (less its margin)."""
+    x, y = _foot_estimate(params, pos_td, vel_td, foot)
+    stone = nearest_stone(terrain, x, y)
+    here, there = _stone(terrain, stone), _stone(terrain, stone + 1)
+    if there is here:
+        return False
+    stride = stride_length(params, speed)
+    margin = terrain.margin if terrain.stone_margin is None else terrain.stone_margin[0]
+    far_edge = here.centre[0] + 0.5 * _length(here) - margin
+    return there.centre[0] - x > RUN_UP_STRIDES * stride and x + stride <= far_edge
+
+
+def _foot_estimate(params: TemplateParams, pos_td: np.ndarray, vel_td: np.ndarray,
+                   foot: np.ndarray | None) -> tuple[float, float]:
+    """The foot of a stance (x, y) [m]: the measured ``foot``, else the CoM half a stance after
+    its touch-down."""
+    if foot is not None:
+        return float(foot[0]), float(foot[1])
+    half = 0.5 * params.stance_time
+    return float(pos_td[0] + half * vel_td[0]), float(pos_td[1] + half * vel_td[1])
 
 
 def flight_time_for_apex(params: TemplateParams, z_td: float, zdot_td: float,
@@ -102,13 +151,16 @@ def _stone(terrain, i: int):
 
 
 def _apex(params: TemplateParams, terrain, i: int, z_td: float, zdot_td: float,
-          speed: float) -> float | None:
+          speed: float, x_from: float | None = None) -> float | None:
+    """The apex height of the flight from stone ``i`` to the next: the step from the stone's
+    centre (or from ``x_from`` [m]) to the next centre lasts its length / ``speed``."""
     here, there = _stone(terrain, i), _stone(terrain, i + 1)
     if not speed > 0.0 or there is here:
         return None
     ground = StanceGround(here.height, there.height)
+    start = here.centre[0] if x_from is None else x_from
     return apex_for_flight_time(params, z_td, zdot_td, ground,
-                                (there.centre[0] - here.centre[0]) / speed - params.stance_time)
+                                (there.centre[0] - start) / speed - params.stance_time)
 
 
 def _ground(terrain, i: int, apex) -> StanceGround:
@@ -117,12 +169,15 @@ def _ground(terrain, i: int, apex) -> StanceGround:
 
 def plan_on_stones(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, t_start: float,
                    pos_td: np.ndarray, vel_td: np.ndarray, speed: float,
-                   foot: np.ndarray | None = None, stone: int | None = None) -> StancePlan:
+                   foot: np.ndarray | None = None, stone: int | None = None,
+                   prior: tuple[float, float] | None = None) -> StancePlan:
     """Plan a stance on stepping stones (module docstring).
 
     ``foot`` (3,): the measured foot of a stance that has touched down (its stone is the one
     under it and its mean CMP is put there); ``stone``: the stone of a previewed stance (default:
-    the one nearest to the CoM half a stance after touch-down).
+    the one after the stone of ``prior`` (x, y) [m], the foot before it; without ``prior``, with
+    a ``prior`` off the stones (the start) or on a long stone, the one nearest to the CoM half
+    a stance after touch-down).
     """
     T, g = params.stance_time, params.gravity
     if foot is not None:
@@ -130,7 +185,17 @@ def plan_on_stones(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, t
     elif stone is None:
         stone = nearest_stone(terrain, float(pos_td[0] + 0.5 * T * vel_td[0]),
                               float(pos_td[1] + 0.5 * T * vel_td[1]))
-    apex = _apex(params, terrain, stone, float(pos_td[2]), float(vel_td[2]), speed)
+        if prior is not None:  # the stone after the prior foot's, unless that one is long
+            before = nearest_stone(terrain, prior[0], prior[1])
+            patch = terrain.patches[before]
+            if patch.signed_distance(prior[0], prior[1]) <= 0.0 and \
+                    _length(patch) <= 2.0 * stride_length(params, speed):
+                stone = min(before + 1, len(terrain.patches) - 1)
+    here = _stone(terrain, stone)
+    # off a stone long enough to run up on, the step starts at the foot
+    x_from = _foot_estimate(params, pos_td, vel_td, foot)[0] \
+        if _length(here) > 2.0 * stride_length(params, speed) > 0.0 else None
+    apex = _apex(params, terrain, stone, float(pos_td[2]), float(vel_td[2]), speed, x_from)
     ground = _ground(terrain, stone, apex)
     centre_next = np.array(_stone(terrain, stone + 1).centre)
     centre_after = np.array(_stone(terrain, stone + 2).centre)
@@ -166,8 +231,8 @@ def plan_on_stones(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, t
     else:
         def foothold(cmp):
             x, y = float(cmp[0]), float(cmp[1])
-            if patch.signed_distance(x, y) <= -terrain.margin:
+            if terrain.stone_margin is None and patch.signed_distance(x, y) <= -terrain.margin:
                 return x, y
-            return patch.nearest_inside(x, y, terrain.margin)
+            return patch.nearest_inside(x, y, terrain.margin, terrain.stone_margin)
     return plan_stance(params, nodes, leg, t_start, pos_td, vel_td, lambda t, l: target,
                        ground, foothold)
