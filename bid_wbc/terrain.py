@@ -56,6 +56,8 @@ class Terrain:
     stone_margin: tuple[float, float] | None = None
     _edges: np.ndarray = field(default=None, repr=False, compare=False)  # type: ignore[assignment]
     _obstacles: tuple = field(default=(), repr=False, compare=False)
+    # per patch: centre x, y and extent along x, y (half sizes, or the radius twice) [m]
+    _extents: np.ndarray = field(default=None, repr=False, compare=False)  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -64,6 +66,9 @@ class Terrain:
             edges = sorted({x for x0, x1, _ in self.steps for x in (x0, x1)})
             object.__setattr__(self, "_edges", np.array(edges))
         object.__setattr__(self, "_obstacles", tuple(p for p in self.patches if not p.foothold))
+        object.__setattr__(self, "_extents", np.array(
+            [(p.centre[0], p.centre[1], *((p.radius, p.radius) if p.radius is not None else p.half))
+             for p in self.patches], dtype=float).reshape(-1, 4))
 
     @property
     def is_flat(self) -> bool:
@@ -89,7 +94,7 @@ class Terrain:
         for x0, x1, h in self.steps:
             here = ~done & (x >= x0) & (x < x1)
             z[here], done = h, done | here
-        for patch in self.patches:
+        for patch in self._patches_over(x, y):
             dx, dy = x - patch.centre[0], y - patch.centre[1]
             if patch.radius is not None:
                 inside = dx * dx + dy * dy <= patch.radius * patch.radius
@@ -98,6 +103,32 @@ class Terrain:
             here = ~done & inside
             z[here], done = patch.height, done | here
         return z
+
+    def _patches_over(self, x: np.ndarray, y: np.ndarray) -> list[Patch]:
+        """The patches, in order, whose bounding box meets that of the points (``x``, ``y``):
+        the only ones that may lie under any of them."""
+        if not self.patches or not x.size:
+            return []
+        cx, cy, ex, ey = self._extents.T
+        meets = (cx - ex <= x.max()) & (cx + ex >= x.min()) & \
+            (cy - ey <= y.max()) & (cy + ey >= y.min())
+        return [self.patches[i] for i in np.flatnonzero(meets)]
+
+    def nearest_patch(self, x: float, y: float) -> int:
+        """Index of the patch whose edge is nearest to (x, y) (inside counts as negative; the
+        first of equals), as the least :meth:`Patch.signed_distance`: only the patches whose
+        lower bound max(|dx| - e_x, |dy| - e_y) (the extents) is not above the best distance so
+        far are measured."""
+        cx, cy, ex, ey = self._extents.T
+        bound = np.maximum(np.abs(x - cx) - ex, np.abs(y - cy) - ey)
+        best, best_index = math.inf, -1
+        for i in np.argsort(bound, kind="stable").tolist():
+            if bound[i] > best:
+                break
+            d = self.patches[i].signed_distance(x, y)
+            if d < best or (d == best and i < best_index):
+                best, best_index = d, i
+        return best_index
 
     @property
     def obstacles(self) -> tuple[Patch, ...]:
@@ -181,7 +212,7 @@ class Terrain:
                             x = other
                     break
         elif self.kind == "stones":
-            stone = min(self.patches, key=lambda p: p.signed_distance(x, y))
+            stone = self.patches[self.nearest_patch(x, y)]
             x, y = stone.nearest_inside(x, y, m, self.stone_margin)
             return x, y, stone.height
         elif self.kind == "boxes":

@@ -143,7 +143,7 @@ def apex_for_flight_time(params: TemplateParams, z_td: float, zdot_td: float,
 
 def nearest_stone(terrain, x: float, y: float) -> int:
     """Index of the stone whose rim is nearest to (x, y) (inside counts as negative)."""
-    return int(np.argmin([patch.signed_distance(x, y) for patch in terrain.patches]))
+    return terrain.nearest_patch(x, y)
 
 
 def _stone(terrain, i: int):
