@@ -82,7 +82,7 @@ def plan_on_terrain(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, 
     """
     if terrain.kind == "stones" and not running_up(params, terrain, pos_td, vel_td, speed, foot):
         return plan_on_stones(params, nodes, terrain, leg, t_start, pos_td, vel_td, speed, foot,
-                              prior=prior)
+                              prior=prior, near_foot=near_foot)
     forward = (float(vel_td[0]), float(vel_td[1])) if ahead else None
     if foot is not None:
         z_stance = float(foot[2])

@@ -170,7 +170,8 @@ def _ground(terrain, i: int, apex) -> StanceGround:
 def plan_on_stones(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, t_start: float,
                    pos_td: np.ndarray, vel_td: np.ndarray, speed: float,
                    foot: np.ndarray | None = None, stone: int | None = None,
-                   prior: tuple[float, float] | None = None) -> StancePlan:
+                   prior: tuple[float, float] | None = None,
+                   near_foot=None) -> StancePlan:
     """Plan a stance on stepping stones (module docstring).
 
     ``foot`` (3,): the measured foot of a stance that has touched down (its stone is the one
@@ -223,7 +224,9 @@ def plan_on_stones(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, t
     slope = cmp1[0] - cmp0[0]
     target = base + (centre_next - cmp0) / slope
     patch = _stone(terrain, stone)
-    if foot is not None:
+    if foot is not None and near_foot is not None:
+        foothold = near_foot
+    elif foot is not None:
         fixed = (float(foot[0]), float(foot[1]))
 
         def foothold(cmp):
