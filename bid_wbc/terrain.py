@@ -54,6 +54,8 @@ class Terrain:
     obstacle_margin: float | None = None  # [m] footholds from an obstacle (None: margin)
     # [m] (along x, along y) footholds inside a rectangular stone's edges (None: margin)
     stone_margin: tuple[float, float] | None = None
+    # [m] (x, y) on stones, a sensed stance's mean CMP within this of its foot (None: on it)
+    sole_cop: tuple[float, float] | None = None
     _edges: np.ndarray = field(default=None, repr=False, compare=False)  # type: ignore[assignment]
     _obstacles: tuple = field(default=(), repr=False, compare=False)
     # per patch: centre x, y and extent along x, y (half sizes, or the radius twice) [m]
@@ -153,14 +155,16 @@ class Terrain:
         return top
 
     def with_margin(self, margin: float, obstacle_margin: float | None = None,
-                    stone_margin: tuple[float, float] | None = None) -> "Terrain":
+                    stone_margin: tuple[float, float] | None = None,
+                    sole_cop: tuple[float, float] | None = None) -> "Terrain":
         """This terrain with footholds ``margin`` [m] from its edges, ``obstacle_margin`` [m]
         from its obstacles and ``stone_margin`` (x, y) [m] inside a rectangular stone's edges
-        (None: ``margin``); the ground is the same."""
+        (None: ``margin``), and ``sole_cop`` (x, y) [m], the room for a sensed stance's mean
+        CMP around its foot on stones; the ground is the same."""
+        pair = (lambda v: None if v is None else (float(v[0]), float(v[1])))
         return Terrain(self.kind, self.floor, self.steps, self.patches, float(margin),
                        None if obstacle_margin is None else float(obstacle_margin),
-                       None if stone_margin is None else (float(stone_margin[0]),
-                                                          float(stone_margin[1])))
+                       pair(stone_margin), pair(sole_cop))
 
     def edge_distance(self, x: float, y: float) -> float:
         """Distance [m] from (x, y) to the nearest edge where the ground height changes
@@ -269,7 +273,7 @@ class Terrain:
                        tuple((x0, x1, h + dz) for x0, x1, h in self.steps),
                        tuple(Patch(p.centre, p.height + dz, p.radius, p.half, p.foothold)
                              for p in self.patches), self.margin, self.obstacle_margin,
-                       self.stone_margin)
+                       self.stone_margin, self.sole_cop)
 
 
 def terrain_from_json(text: str, source: str = "log['terrain']") -> Terrain:

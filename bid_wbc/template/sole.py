@@ -16,6 +16,11 @@ from dataclasses import dataclass
 import numpy as np
 
 
+COP_MARGIN = 0.02
+"""On a stone, a stance's mean CMP (its centre of pressure) stays this far inside the sole's
+contact points [m]."""
+
+
 @dataclass(frozen=True)
 class Sole:
     """The footprint of a foot: ``radius`` [m], the largest horizontal distance of a contact
@@ -42,9 +47,13 @@ class Sole:
         """``terrain`` whose footholds keep the whole sole ``terrain.margin`` [m] from every
         edge, the foot frame ``margin + radius`` from it, and ``obstacle_margin`` [m] more from
         an obstacle (the leg above a foot that lands just past a hurdle leans over it); on a
-        rectangular stone the foot frame ``margin + half`` from its edges, per axis."""
+        rectangular stone the foot frame ``margin + half`` from its edges, per axis; and on a
+        stone a sensed stance's mean CMP anywhere on the sole, :data:`COP_MARGIN` inside its
+        contact points (``sole_cop``)."""
         margin = terrain.margin + self.radius
-        stone = None if self.half is None else (terrain.margin + self.half[0],
-                                                terrain.margin + self.half[1])
+        stone = cop = None
+        if self.half is not None:
+            stone = (terrain.margin + self.half[0], terrain.margin + self.half[1])
+            cop = (max(self.half[0] - COP_MARGIN, 0.0), max(self.half[1] - COP_MARGIN, 0.0))
         return terrain.with_margin(margin, margin + obstacle_margin if obstacle_margin else None,
-                                   stone)
+                                   stone, cop)

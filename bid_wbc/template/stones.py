@@ -141,6 +141,18 @@ def apex_for_flight_time(params: TemplateParams, z_td: float, zdot_td: float,
     return mid
 
 
+def _on_sole(foot: np.ndarray, room: tuple[float, float]):
+    """The foothold function that keeps a mean CMP within ``room`` (x, y) [m] of the sensed
+    ``foot`` (3,): on its sole (the foot turned to the path, +x)."""
+    fx, fy = float(foot[0]), float(foot[1])
+    rx, ry = room
+
+    def foothold(cmp) -> tuple[float, float]:
+        return (min(max(float(cmp[0]), fx - rx), fx + rx),
+                min(max(float(cmp[1]), fy - ry), fy + ry))
+    return foothold
+
+
 def nearest_stone(terrain, x: float, y: float) -> int:
     """Index of the stone whose rim is nearest to (x, y) (inside counts as negative)."""
     return terrain.nearest_patch(x, y)
@@ -224,7 +236,9 @@ def plan_on_stones(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, t
     slope = cmp1[0] - cmp0[0]
     target = base + (centre_next - cmp0) / slope
     patch = _stone(terrain, stone)
-    if foot is not None and near_foot is not None:
+    if foot is not None and terrain.sole_cop is not None:
+        foothold = _on_sole(foot, terrain.sole_cop)
+    elif foot is not None and near_foot is not None:
         foothold = near_foot
     elif foot is not None:
         fixed = (float(foot[0]), float(foot[1]))
