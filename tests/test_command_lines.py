@@ -262,7 +262,7 @@ NOT_RUN = {  # lines of the README and docs/*.md that claim no result, name a co
     "bid-wbc sweep-report": "robustness.md names the command; its block holds the lines",
     "bid-wbc check-robot ROBOT": "robots.md gives the synopsis (its block runs check-robot g1)",
     "bid-wbc run --robot biped3d --scenario stepping_stones_sole --out /tmp/stones": (
-        FALLS + ": terrain.md, biped3d on terrain: after the third stone"),
+        FALLS + ": terrain.md, biped3d on terrain: after the 14th stone"),
     "bid-wbc bench": "performance.md names the command of its table (as 'bench --json' below)",
     "bid-wbc bench --json": (
         "performance.md names the measurement behind its table (45 s of both cores); the "

@@ -113,7 +113,7 @@ def test_stepping_stones_sized_for_a_sole():
     start platform, 0.10-0.25 m apart edge to edge (measured here from the centres and sizes).
     The point mass runs it from standing, running up on the platform: every stance foot at
     least the margin inside the stone under it, the stones taken in order, the last one reached.
-    (biped3d falls at 5.45 s, after the third stone, docs/terrain.md.)"""
+    (biped3d falls at 8.8 s, after the 14th stone, docs/terrain.md.)"""
     scenario = load_scenario("stepping_stones_sole")
     platform, *stones = scenario.terrain.patches
     assert platform.half == pytest.approx((1.655, 0.3)) and len(stones) == 40
@@ -396,9 +396,10 @@ def test_foothold_puts_the_mean_cmp_on_it():
 def test_a_sole_on_a_rectangular_stone_keeps_every_contact_point_inside():
     """biped3d's sole (contact points at +-0.10 m along and +-0.04 m across the foot) on a
     0.30 x 0.20 m stone with a 2 cm margin: the footholds of points all over and around the
-    stone put each of the four contact points (the foot turned to the path, +x) at least 2 cm
-    inside the stone's edges, computed here from the points; and they use the room there is,
-    +-3 cm along and +-4 cm across (a disc of the sole's radius would leave +-2.2 cm and none)."""
+    stone put each of the four contact points (the foot turned to the path, +x) at least 3 cm
+    inside the stone's edges (the margin and 1 cm for the foot's landing error), computed here
+    from the points; and they use the room there is, +-2 cm along and +-3 cm across (a disc of
+    the sole's radius would leave +-2.2 cm and none even without the 1 cm)."""
     from bid_wbc.robot import load_robot
     from bid_wbc.template.sole import Sole
 
@@ -415,11 +416,11 @@ def test_a_sole_on_a_rectangular_stone_keeps_every_contact_point_inside():
             assert fz == 0.05
             for px, py, _ in points[0]:
                 inside = min(0.15 - abs(fx + px - 1.0), 0.10 - abs(fy + py - 0.2))
-                assert inside >= 0.02 - 1e-9, (x, y, fx, fy)
+                assert inside >= 0.03 - 1e-9, (x, y, fx, fy)
             reached.append((fx, fy))
     reached = np.array(reached)
-    assert reached[:, 0].min() == pytest.approx(0.97) and reached[:, 0].max() == pytest.approx(1.03)
-    assert reached[:, 1].min() == pytest.approx(0.16) and reached[:, 1].max() == pytest.approx(0.24)
+    assert reached[:, 0].min() == pytest.approx(0.98) and reached[:, 0].max() == pytest.approx(1.02)
+    assert reached[:, 1].min() == pytest.approx(0.17) and reached[:, 1].max() == pytest.approx(0.23)
 
 
 def test_a_long_stone_is_run_up_on_and_the_stones_are_taken_in_turn():

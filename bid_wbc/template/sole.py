@@ -19,6 +19,11 @@ import numpy as np
 COP_MARGIN = 0.02
 """On a stone, a stance's mean CMP (its centre of pressure) stays this far inside the sole's
 contact points [m]."""
+PLACEMENT_MARGIN = 0.01
+"""On a stone, a foothold keeps this much more from the edges than the terrain's margin [m]: the
+foot lands within about a centimetre of its target (biped3d: with none, a contact point of
+seeds 1 and 4 of stepping_stones_sole ended 1.3-1.6 cm inside its stone, against the 2 cm
+margin; with 1 cm, 2.2-2.4 cm)."""
 
 
 @dataclass(frozen=True)
@@ -53,7 +58,8 @@ class Sole:
         margin = terrain.margin + self.radius
         stone = cop = None
         if self.half is not None:
-            stone = (terrain.margin + self.half[0], terrain.margin + self.half[1])
+            inset = terrain.margin + PLACEMENT_MARGIN
+            stone = (inset + self.half[0], inset + self.half[1])
             cop = (max(self.half[0] - COP_MARGIN, 0.0), max(self.half[1] - COP_MARGIN, 0.0))
         return terrain.with_margin(margin, margin + obstacle_margin if obstacle_margin else None,
                                    stone, cop)
