@@ -51,7 +51,7 @@ class Sole:
     def footholds(self, terrain, obstacle_margin: float = 0.0):
         """``terrain`` whose footholds keep the whole sole ``terrain.margin`` [m] from every
         edge, the foot frame ``margin + radius`` from it, and ``obstacle_margin`` [m] more from
-        an obstacle (the leg above a foot that lands just past a hurdle leans over it); on a
+        an obstacle (the leg of a foot that lands just past a hurdle leans back over it); on a
         rectangular stone the foot frame ``margin + half`` from its edges, per axis; and on a
         stone a sensed stance's mean CMP anywhere on the sole, :data:`COP_MARGIN` inside its
         contact points (``sole_cop``)."""
