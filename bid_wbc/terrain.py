@@ -37,6 +37,9 @@ KINDS = ("flat", "steps", "stones", "boxes")
 DEFAULT_MARGIN = 0.05
 MAX_ITEMS = 10_000
 """Most steps, stones or boxes of one terrain."""
+_FEW_PATCHES = 8
+"""Up to this many patches :meth:`Terrain.height` measures each in turn; beyond, only those
+whose box holds the point."""
 OBSTACLE_STEP = 0.02
 """Spacing of the samples along a step's line that :meth:`Terrain.obstacle_top` checks [m]."""
 
@@ -82,7 +85,12 @@ class Terrain:
         for x0, x1, h in self.steps:
             if x0 <= x < x1:
                 return h
-        for patch in self.patches:
+        patches = self.patches
+        if len(patches) > _FEW_PATCHES:  # only those whose box holds (x, y), in order
+            cx, cy, ex, ey = self._extents.T
+            holds = (np.abs(x - cx) <= ex) & (np.abs(y - cy) <= ey)
+            patches = [patches[i] for i in np.flatnonzero(holds).tolist()]
+        for patch in patches:
             if patch.signed_distance(x, y) <= 0.0:
                 return patch.height
         return self.floor
