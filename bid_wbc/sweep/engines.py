@@ -27,6 +27,7 @@ Ctrl-C stops the sweep with one line and no worker tracebacks.
 from __future__ import annotations
 
 import contextlib
+import logging
 import multiprocessing
 import os
 import re
@@ -278,13 +279,14 @@ class DaskEngine:
                               "distributed.scheduler.worker-saturation": 1.0}), _sigint_blocked():
             # no dashboard; the scheduler's HTTP server (health, metrics) still starts, on a
             # free port: on its default 8787 a second cluster on the machine prints a warning.
-            # The cluster's own logs are silenced below CRITICAL: a worker whose heartbeat
-            # meets the closing scheduler logs an ERROR with a traceback (seen on a loaded
-            # machine); a task's failure or a worker's death reaches the sweep as its row.
+            # The cluster's own logs are silenced, CRITICAL too: a worker whose heartbeat meets
+            # the closing scheduler logs an ERROR with a traceback, and a scheduler closed by
+            # Ctrl-C while it sends a result logs a CRITICAL "Closed comm" one (both seen on a
+            # loaded machine); a task's failure or a worker's death reaches the sweep as its row.
             cluster = LocalCluster(n_workers=self.local_workers, threads_per_worker=1,
                                    processes=True, host="127.0.0.1", dashboard_address=None,
                                    scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
-                                   silence_logs=50)
+                                   silence_logs=logging.CRITICAL + 1)
             return Client(cluster), cluster
 
     def map(self, tasks: Iterable[RunTask], fn: RunFn = execute) -> Iterator[tuple[RunTask, dict]]:
