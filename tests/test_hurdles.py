@@ -12,9 +12,8 @@ import pytest
 from bid_wbc.errors import ConfigError
 from bid_wbc.run import RunOptions, simulate
 from bid_wbc.scenario import load_scenario, scenario_from_dict
-from bid_wbc.template.clearance import (OBSTACLE_CLEARANCE, obstacle_lift,
-                                        obstacle_swing_shape)
-from bid_wbc.template.swing import lift_profile, swing_position, swing_values
+from bid_wbc.template.clearance import OBSTACLE_CLEARANCE, obstacle_swing_shape
+from bid_wbc.template.swing import lift_profile, swing_values
 from bid_wbc.terrain import terrain_from_table
 
 APEX = 1.1          # Delta z_apex,des of controllers/paper.toml [m]
@@ -88,22 +87,23 @@ def test_the_flight_that_crosses_a_hurdle_has_its_apex_above_the_top(hurdles):
 
 
 def test_the_swing_lift_clears_an_obstacle_at_its_faces():
-    """Lifting off 5 cm before a 0.2 m hurdle to land 1.2 m further: the spline with the lift
-    of :func:`obstacle_lift` is above the top wherever it is over the hurdle (sampled at
+    """Lifting off 5 cm before a 0.2 m hurdle to land 1.2 m further: the spline with the bump
+    of :func:`obstacle_swing_shape` is above the top wherever it is over the hurdle (sampled at
     20,001 points), and the one with only the flat floor's lift is not."""
     terrain = terrain_from_table({"kind": "boxes", "box": [
         {"centre": [0.5, 0.0], "size": [0.15, 1.2], "height": 0.2, "foothold": False}]})
     lift_pos, target = np.array([0.375, 0.0, 0.0]), np.array([1.575, 0.0, 0.0])
-    need = obstacle_lift(terrain.obstacles, lift_pos, target, 0.0)
+    h, window, bump, peak = obstacle_swing_shape(terrain, lift_pos, target, SWING_HEIGHT, 0.0)
     s = np.linspace(0.0, 1.0, 20001)
 
-    def lowest_over(h):
-        points = np.array([swing_position(lift_pos, target, 0.0, 1.0, t, h) for t in s])
+    def lowest_over(e):
+        points = np.array([swing_values(lift_pos.tolist(), target.tolist(), 0.0, 1.0, t, h,
+                                        0.0, window, e, peak)[0] for t in s])
         over = np.abs(points[:, 0] - 0.5) <= 0.075
         return (points[over, 2] - 0.2).min()
 
-    assert lowest_over(SWING_HEIGHT + need) > 0.0
-    assert lowest_over(SWING_HEIGHT) < 0.0
+    assert lowest_over(bump) > 0.0
+    assert lowest_over(0.0) < 0.0
 
 
 def test_the_bump_peaks_at_its_peak_and_its_derivatives_are_its_slopes():

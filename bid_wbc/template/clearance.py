@@ -22,7 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .swing import lift_exponents
+from .swing import lift_exponents, lift_profile
 
 SAMPLES = 24
 """Interior samples of the normalised swing time s."""
@@ -104,8 +104,6 @@ def swing_lift(terrain, lift_pos: np.ndarray, target: np.ndarray, swing_height: 
     ground = ground_under_path(terrain, lift_pos, target, radius, window)
     base = lift_pos[2] + (target[2] - lift_pos[2]) * _BLEND
     need = float(np.max((ground - base - TOLERANCE) / _LIFT))
-    if terrain.obstacles:
-        need = max(need, obstacle_lift(terrain.obstacles, lift_pos, target, radius, window))
     return swing_height + max(need, 0.0)
 
 
@@ -168,27 +166,6 @@ def _crossing(patch, lift_pos, target, radius: float) -> tuple[float, float] | N
     return (lo, hi) if lo <= hi else None
 
 
-def obstacle_lift(obstacles, lift_pos: np.ndarray, target: np.ndarray, radius: float,
-                  window: tuple[float, float] = (0.0, 1.0)) -> float:
-    """The least h - swing_height [m] for which the sole (``radius`` [m]) is above the top of
-    every obstacle (rectangles, :attr:`~bid_wbc.terrain.Terrain.obstacles`) where its path
-    enters and leaves it: the samples of :func:`ground_under_path` may fall either side of a
-    face, and over a hurdle the lift is least at the faces (l(s) grows towards the middle of the
-    swing).  A face at the lift-off or the target itself (l = 0) asks nothing."""
-    z0, z1 = float(lift_pos[2]), float(target[2])
-    need = 0.0
-    for patch in obstacles:
-        crossing = _crossing(patch, lift_pos, target, radius)
-        if crossing is None:
-            continue
-        for beta in crossing:
-            s = window[0] + (window[1] - window[0]) * inverse_blend(beta)
-            lift = 16.0 * s * s * (1.0 - s) * (1.0 - s)
-            if lift > 1e-6:
-                need = max(need, (patch.height - (z0 + (z1 - z0) * beta)) / lift)
-    return need
-
-
 def obstacle_swing_shape(terrain, lift_pos: np.ndarray, target: np.ndarray,
                          swing_height: float, radius: float) -> SwingShape | None:
     """The shape of a swing from ``lift_pos`` to ``target`` (3,) [m] whose path crosses an
@@ -213,13 +190,11 @@ def obstacle_swing_shape(terrain, lift_pos: np.ndarray, target: np.ndarray,
     z0, z1 = float(lift_pos[2]), float(target[2])
     ground = ground_under_path(terrain, lift_pos, target, radius)
     need = float(np.max((ground - (z0 + (z1 - z0) * _BLEND) - TOLERANCE) / bump))
-    a, b = lift_exponents(peak)
     for beta in (beta_in, beta_out):
         s = inverse_blend(beta)
         if 0.0 < s < 1.0:
-            at_face = (s / peak) ** a * ((1.0 - s) / (1.0 - peak)) ** b
             need = max(need, (patch.height + OBSTACLE_CLEARANCE - (z0 + (z1 - z0) * beta))
-                       / at_face)
+                       / lift_profile(s, peak)[0])
     return SwingShape(swing_height, PAPER_WINDOW, max(need, 0.0), peak)
 
 

@@ -58,6 +58,11 @@ def _length(patch) -> float:
     return 2.0 * (patch.radius if patch.radius is not None else patch.half[0])
 
 
+def _long(patch, params: TemplateParams, speed: float) -> bool:
+    """Whether a stone is longer than two strides at ``speed`` (a start platform)."""
+    return _length(patch) > 2.0 * stride_length(params, speed)
+
+
 def running_up(params: TemplateParams, terrain, pos_td: np.ndarray, vel_td: np.ndarray,
                speed: float, foot: np.ndarray | None = None) -> bool:
     """Whether the stance touching down at ``pos_td``, ``vel_td`` (its ``foot`` (3,) when
@@ -196,18 +201,17 @@ def plan_on_stones(params: TemplateParams, nodes: CmpNodes, terrain, leg: int, t
     if foot is not None:
         stone = nearest_stone(terrain, float(foot[0]), float(foot[1]))
     elif stone is None:
-        stone = nearest_stone(terrain, float(pos_td[0] + 0.5 * T * vel_td[0]),
-                              float(pos_td[1] + 0.5 * T * vel_td[1]))
+        stone = nearest_stone(terrain, *_foot_estimate(params, pos_td, vel_td, None))
         if prior is not None:  # the stone after the prior foot's, unless that one is long
             before = nearest_stone(terrain, prior[0], prior[1])
             patch = terrain.patches[before]
             if patch.signed_distance(prior[0], prior[1]) <= 0.0 and \
-                    _length(patch) <= 2.0 * stride_length(params, speed):
+                    not _long(patch, params, speed):
                 stone = min(before + 1, len(terrain.patches) - 1)
     here = _stone(terrain, stone)
     # off a stone long enough to run up on, the step starts at the foot
     x_from = _foot_estimate(params, pos_td, vel_td, foot)[0] \
-        if _length(here) > 2.0 * stride_length(params, speed) > 0.0 else None
+        if speed > 0.0 and _long(here, params, speed) else None
     apex = _apex(params, terrain, stone, float(pos_td[2]), float(vel_td[2]), speed, x_from)
     ground = _ground(terrain, stone, apex)
     centre_next = np.array(_stone(terrain, stone + 1).centre)
